@@ -42,7 +42,14 @@ from .kinematics import (
     rod_acceleration,
     rod_mass_matrix,
 )
-from .wear import _GT_N, GT_HEAD, GT_LAMBDA_MAX, asperity_force_gt
+from .wear import (
+    _GT_N,
+    GT_HEAD,
+    GT_LAMBDA_MAX,
+    asperity_force_gt,
+    asperity_force_tab,
+    asperity_table,
+)
 
 P_NAMES = (
     "R",
@@ -1065,6 +1072,13 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
 # ---------------------------------------------------------------------------
 
 
+#: :func:`invert_squeeze` takes a last Newton step without checking its residual once the
+#: residual is below this fraction of the load. The velocity then carries a relative error
+#: of a few 1e-6 (measured), far below the RK4 truncation error of the orbit, and a
+#: typical inversion needs 2.2-2.7 force evaluations instead of 2.7-3.4.
+NEWTON_LAST_STEP = 1e-3
+
+
 @njit(cache=True)
 def invert_squeeze(model_id, ex, ey, Fx, Fy, R, L, c, mu, vx0, vy0):
     """Squeeze velocity whose film force on the journal equals (Fx, Fy).
@@ -1115,9 +1129,10 @@ def invert_squeeze(model_id, ex, ey, Fx, Fy, R, L, c, mu, vx0, vy0):
             vx = -Fx / fn * 1e-6
             vy = -Fy / fn * 1e-6
             vn = 1e-6
-        elif not damped and math.sqrt(rx * rx + ry * ry) < 1e-5 * fn:
-            # Newton with the exact Jacobian: the residual after this step is of order
-            # (1e-5)^2, far inside the tolerance, without evaluating it
+        elif not damped and math.sqrt(rx * rx + ry * ry) < NEWTON_LAST_STEP * fn:
+            # Newton with the exact Jacobian converges quadratically: the residual after
+            # this step is far below the one before it (measured over the 3000 rpm orbits
+            # at 100 and 400 um: at most 4e-6 of |F|), so it is not evaluated
             break
     return vx, vy
 
@@ -1250,7 +1265,7 @@ def rigid_engine_cycle(theta0, w0, z0, n, P, table):
 
 
 @njit(cache=True)
-def _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt):
+def _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab):
     """d e / d k at fractional table index x (periodic linear interpolation).
 
     ``x`` counts on across periods (only its remainder modulo the table length selects
@@ -1280,7 +1295,7 @@ def _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt):
     ax = 0.0
     ay = 0.0
     if gt.shape[0] >= GT_HEAD and gt[0] != 0.0 and c - e < GT_LAMBDA_MAX * gt[1]:
-        ax, ay = asperity_force_gt(ex, ey, c, R, L, gt)
+        ax, ay = asperity_force_tab(ex, ey, c, R, L, gt, gtab)
     nh = vg[8]
     gx = vg[0]
     gy = vg[1]
@@ -1314,12 +1329,12 @@ def _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt):
 #: film thickness. Near contact (eps ~0.999) the squeeze mobility changes within a table
 #: interval and a fixed 2-deg step moved the journal many film thicknesses into the
 #: sleeve; 16 catches that and keeps h_min within 1.3 % of the coupled model at 4x
-#: clearance from 1500 to 3000 rpm (measured), at 1.5-2.7 ms per cycle.
+#: clearance from 1500 to 3000 rpm (measured).
 REFINE_GAP = 16.0
 
 
 @njit(cache=True)
-def _orbit_rk4(x, h, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt):
+def _orbit_rk4(x, h, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab):
     """One classic RK4 step of the mobility orbit from table position x (rate a1 given)."""
     a2x, a2y = _orbit_rate(
         x + 0.5 * h,
@@ -1336,6 +1351,7 @@ def _orbit_rk4(x, h, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu
         mu,
         vg,
         gt,
+        gtab,
     )
     a3x, a3y = _orbit_rate(
         x + 0.5 * h,
@@ -1352,9 +1368,10 @@ def _orbit_rk4(x, h, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu
         mu,
         vg,
         gt,
+        gtab,
     )
     a4x, a4y = _orbit_rate(
-        x + h, ex + h * a3x, ey + h * a3y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt
+        x + h, ex + h * a3x, ey + h * a3y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab
     )
     return (
         ex + h / 6.0 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x),
@@ -1398,6 +1415,7 @@ def mobility_orbit(fx, fy, wbar, dtdk, model_id, R, L, c, mu, periods, e0x, e0y,
     ex = e0x
     ey = e0y
     vg = np.zeros(9)
+    gtab = asperity_table(c, R, L, gt)
     emax = c * (1.0 - 1e-9)
     h0 = 1.0 / substeps
     for p in range(periods):
@@ -1413,7 +1431,9 @@ def mobility_orbit(fx, fy, wbar, dtdk, model_id, R, L, c, mu, periods, e0x, e0y,
             first = True
             while done < 1.0 - 1e-12:
                 x = p * n + k + done
-                a1x, a1y = _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt)
+                a1x, a1y = _orbit_rate(
+                    x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab
+                )
                 if last and first:
                     E[k, 2] = vg[0]
                     E[k, 3] = vg[1]
@@ -1424,7 +1444,7 @@ def mobility_orbit(fx, fy, wbar, dtdk, model_id, R, L, c, mu, periods, e0x, e0y,
                 while speed * hs > REFINE_GAP * gap and hs > h0 / 16.0:
                     hs *= 0.5
                 ex, ey = _orbit_rk4(
-                    x, hs, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt
+                    x, hs, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab
                 )
                 e = math.sqrt(ex * ex + ey * ey)
                 if e > emax:
@@ -1433,7 +1453,7 @@ def mobility_orbit(fx, fy, wbar, dtdk, model_id, R, L, c, mu, periods, e0x, e0y,
                 done += hs
     E[n, 0] = ex
     E[n, 1] = ey
-    _orbit_rate(float(periods * n), ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt)
+    _orbit_rate(float(periods * n), ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab)
     E[n, 2] = vg[0]
     E[n, 3] = vg[1]
     return E

@@ -162,6 +162,73 @@ def asperity_force_gt(ex, ey, c, R, L, gt):
     return asperity_force(ex, ey, c, R, L, gt[1], gt[2], table, glx, glw)
 
 
+#: Nodes of :func:`asperity_table`: log |F| at lambda_min = (c - e)/sigma = 0, 0.1, ...,
+#: 5.1. Interpolated with 4-point Lagrange cubics (:func:`asperity_force_tab`) from
+#: lambda_min = 0 to 5, within 1e-5 of :func:`asperity_force` there (a test checks);
+#: outside it the quadrature is evaluated: through the mean planes, and from 5 to the
+#: cut-off at 6, where the contact arc shrinks to nothing and log |F| is not smooth
+#: (F_5/2(5) = 2e-8 F_5/2(0): these evaluations are rare and their force negligible).
+GT_TAB_STEP = 0.1
+GT_TAB_N = 52
+GT_TAB_HEAD = 2  # [on, sigma]
+
+
+@njit(cache=True)
+def asperity_table(c, R, L, gt):
+    """Asperity-force magnitude of a round bore against its minimum film ratio, for
+    repeated evaluation at one clearance (the mobility orbit).
+
+    The force depends on the eccentricity alone and points along it, so one
+    quadrature per node (:func:`asperity_force_gt`) replaces one per evaluation.
+    Layout: ``[on, sigma, log|F| at lambda = 0, 0.1, ... 5.1]``; ``on`` is 0 when the
+    asperities are off or the clearance is below the table's range.
+    """
+    tab = np.zeros(GT_TAB_HEAD + GT_TAB_N)
+    if gt.shape[0] < GT_HEAD or gt[0] == 0.0:
+        return tab
+    sigma = gt[1]
+    if c <= GT_LAMBDA_MAX * sigma:
+        return tab  # the centred journal already touches: no table, the quadrature runs
+    tab[0] = 1.0
+    tab[1] = sigma
+    for i in range(GT_TAB_N):
+        fx, _ = asperity_force_gt(c - i * GT_TAB_STEP * sigma, 0.0, c, R, L, gt)
+        tab[GT_TAB_HEAD + i] = math.log(-fx)
+    return tab
+
+
+@njit(cache=True)
+def asperity_force_tab(ex, ey, c, R, L, gt, tab):
+    """:func:`asperity_force_gt` through an :func:`asperity_table` of the same bearing
+    (the quadrature outside the table's range) [N]."""
+    if gt.shape[0] < GT_HEAD or gt[0] == 0.0:
+        return 0.0, 0.0
+    e = math.sqrt(ex * ex + ey * ey)
+    if tab[0] == 0.0 or e == 0.0:
+        return asperity_force_gt(ex, ey, c, R, L, gt)
+    x = (c - e) / (tab[1] * GT_TAB_STEP)
+    if x >= GT_LAMBDA_MAX / GT_TAB_STEP:
+        return 0.0, 0.0
+    if x < 0.0 or x >= GT_TAB_N - 2:
+        return asperity_force_gt(ex, ey, c, R, L, gt)
+    i = int(x)
+    if i < 1:
+        i = 1  # one-sided stencil at the first interval
+    t = x - i
+    y0 = tab[GT_TAB_HEAD + i - 1]
+    y1 = tab[GT_TAB_HEAD + i]
+    y2 = tab[GT_TAB_HEAD + i + 1]
+    y3 = tab[GT_TAB_HEAD + i + 2]
+    lf = (
+        -t * (t - 1.0) * (t - 2.0) / 6.0 * y0
+        + (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0 * y1
+        - (t + 1.0) * t * (t - 2.0) / 2.0 * y2
+        + (t + 1.0) * t * (t - 1.0) / 6.0 * y3
+    )
+    f = math.exp(lf)
+    return -f * ex / e, -f * ey / e
+
+
 def asperity_pressure(h, surface: SurfaceParams, exact: bool = True):
     """Greenwood-Tripp asperity pressure p_a = K E* F_5/2(h/sigma) [Pa].
 

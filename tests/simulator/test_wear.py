@@ -15,7 +15,11 @@ from simulator.wear import (  # noqa: PLC2701 - kernel inputs under test
     BearingWearState,
     advance_wear,
     asperity_force,
+    asperity_force_gt,
+    asperity_force_tab,
     asperity_pressure,
+    asperity_table,
+    gt_vector,
     cycle_wear,
     gt_f52,
     gt_f52_fit,
@@ -67,6 +71,29 @@ def test_asperity_force_against_quadrature():
         ref = -R * L * 2 * quad(integrand, 0, math.pi, limit=400, epsrel=1e-10)[0]
         assert fx == pytest.approx(ref, rel=1e-4)
         assert fy == 0.0
+
+
+@pytest.mark.parametrize("clearance", [50e-6, 400e-6])
+def test_tabulated_asperity_force_matches_quadrature(clearance):
+    """The mobility orbit's asperity table (log |F| on lambda = 0, 0.1, ..., 4-point
+    Lagrange cubics) against the 16-point quadrature it tabulates, at many film ratios
+    and attitudes: 2e-5 relative from lambda 0 to 5 (the cubic error on a 0.1 grid is
+    ~1e-7; what remains is the kink of the quadrature's log-linear F_5/2 table, 1e-5),
+    and the quadrature itself outside that range (bit for bit)."""
+    p = default_preset(bearing__clearance=clearance)
+    gt = gt_vector(p)
+    c, R, L, sigma = clearance, p.bearing.radius, p.bearing.length, p.surface.roughness
+    tab = asperity_table(c, R, L, gt)
+    rng = np.random.default_rng(7)
+    for lam in np.concatenate((rng.uniform(0.0, 5.0, 400), [0.0, 0.05, 4.999])):
+        e, a = c - lam * sigma, rng.uniform(0, 2 * math.pi)
+        ref = asperity_force_gt(e * math.cos(a), e * math.sin(a), c, R, L, gt)
+        got = asperity_force_tab(e * math.cos(a), e * math.sin(a), c, R, L, gt, tab)
+        assert got == pytest.approx(ref, rel=2e-5, abs=1e-12 * abs(ref[0] + 1j * ref[1]))
+    for lam in (-0.5, 5.01, 5.5, 5.99, 6.5):
+        e = c - lam * sigma
+        ref = asperity_force_gt(e * 0.6, e * 0.8, c, R, L, gt)
+        assert asperity_force_tab(e * 0.6, e * 0.8, c, R, L, gt, tab) == ref
 
 
 @pytest.fixture(scope="module")
