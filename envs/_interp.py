@@ -1,5 +1,6 @@
-"""Compiled multilinear interpolation of the surrogate table (one kernel for single and
-vector envs, so that both give bit-identical numbers)."""
+"""Compiled interpolation of the surrogate table (one kernel for single and vector envs,
+so that both give bit-identical numbers): multilinear for the responses, cubic in log
+speed and log clearance for the log wear rate."""
 
 from __future__ import annotations
 
@@ -30,6 +31,31 @@ def _locate(ax, x):
 
 
 @njit(cache=True)
+def _cubic_weights(ax, x, w):
+    """Weights of the 4-point Lagrange (cubic) interpolation on the increasing axis
+    ``ax`` at ``x`` (clamped to the axis), stencil of the interval's two nodes and one
+    on each side, shifted inwards at the ends; ``w`` receives them. Linear weights (two
+    of four) on axes of fewer than 4 nodes. Returns the stencil's first index."""
+    n = ax.shape[0]
+    i, f = _locate(ax, x)
+    if n < 4:
+        w[0] = 1.0 - f
+        w[1] = f
+        w[2] = 0.0
+        w[3] = 0.0
+        return i
+    s = min(max(i - 1, 0), n - 4)
+    xc = min(max(x, ax[0]), ax[n - 1])
+    for a in range(4):
+        v = 1.0
+        for b in range(4):
+            if b != a:
+                v *= (xc - ax[s + b]) / (ax[s + a] - ax[s + b])
+        w[a] = v
+    return s
+
+
+@njit(cache=True)
 def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
     """Interpolate the packed table at query rows ``q`` (N, 5).
 
@@ -45,19 +71,23 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
     out : ndarray (N, K - n_rough)
         Receives the other columns.
     rate : ndarray (N,)
-        Receives the wear rate, exp of the log rate interpolated in roughness too.
+        Receives the wear rate: exp of the log rate, interpolated with 4-point Lagrange
+        cubics in log speed and log clearance (:func:`_cubic_weights`), linearly in load,
+        viscosity and log roughness.
     """
     K = table.shape[4]
-    lr = np.empty(n_rough)
+    la0 = np.log(a0)
+    ws = np.empty(4)
+    wc = np.empty(4)
     for n in range(q.shape[0]):
         i0, f0 = _locate(a0, q[n, 0])
         i1, f1 = _locate(a1, q[n, 1])
         i2, f2 = _locate(a2, q[n, 2])
         i3, f3 = _locate(a3, q[n, 3])
+        j, fr = _locate(rough_ax, q[n, 4])
         for k in range(K - n_rough):
             out[n, k] = 0.0
-        for k in range(n_rough):
-            lr[k] = 0.0
+        # everything but the wear rate: multilinear over the 16 corners
         for c in range(16):
             b0 = c & 1
             b1 = (c >> 1) & 1
@@ -68,10 +98,27 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
             if w == 0.0:
                 continue
             row = table[i0 + b0, i1 + b1, i2 + b2, i3 + b3]
-            for k in range(n_rough):
-                lr[k] += w * row[k]
             for k in range(n_rough, K):
                 out[n, k - n_rough] += w * row[k]
-        j, fr = _locate(rough_ax, q[n, 4])
-        v = lr[j] * (1.0 - fr) + lr[j + 1] * fr
+        # log wear rate: cubic in log speed and log clearance (it is curved along both:
+        # multilinear was 1-3 % low between nodes), linear in load, viscosity, log sigma
+        s0 = _cubic_weights(la0, math.log(q[n, 0]), ws)
+        s2 = _cubic_weights(a2, q[n, 2], wc)
+        lr0 = 0.0
+        lr1 = 0.0
+        for p0 in range(4):
+            if ws[p0] == 0.0:
+                continue
+            for p2 in range(4):
+                if wc[p2] == 0.0:
+                    continue
+                for b1 in range(2):
+                    for b3 in range(2):
+                        w = ws[p0] * wc[p2] * (f1 if b1 else 1.0 - f1) * (f3 if b3 else 1.0 - f3)
+                        if w == 0.0:
+                            continue
+                        row = table[s0 + p0, i1 + b1, s2 + p2, i3 + b3]
+                        lr0 += w * row[j]
+                        lr1 += w * row[j + 1]
+        v = lr0 * (1.0 - fr) + lr1 * fr
         rate[n] = 0.0 if v < -87.0 else math.exp(v)

@@ -228,17 +228,22 @@ class Response:
 SE_PROFILE_POINTS = 128
 
 
-def se_profile(sig, band, points: int = SE_PROFILE_POINTS) -> np.ndarray:
-    """Cycle-averaged squared envelope of a vibration window against crank angle."""
-    from simulator.envelope import angular_resample, cycle_average, squared_envelope
+def se_profile(profile) -> np.ndarray:
+    """The observation's cycle-averaged squared envelope against crank angle, in
+    :data:`SE_PROFILE_POINTS` bins (means of the 512-point profile that
+    :func:`simulator.monitoring.observe` returns) [(m/s^2)^2]."""
+    prof = np.asarray(profile, dtype=np.float64)
+    return prof.reshape(SE_PROFILE_POINTS, -1).mean(axis=1)
 
-    se = squared_envelope(sig.x, sig.fs, band)
-    _, sa = angular_resample(se, sig.t, sig.crank_angle_rad, samples_per_cycle=points)
-    return np.asarray(cycle_average(sa, points), dtype=np.float64)
 
+def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 1e-3):
+    """SimulationParams of a unit at its current (equivalent round-bore) clearance.
 
-def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 1e-4):
-    """SimulationParams of a unit at its current (equivalent round-bore) clearance."""
+    ``rtol`` 1e-3 for the environment's full fidelity: with the warm start plus one
+    warm-up cycle, the step's h_min, wear rate and bearing force are then within 0.04 %,
+    0.2 % and 1 % of a 4-warm-up-cycle run at rtol 1e-6 (100-470 um, 1500/50 and
+    3000/110, measured) -- the warm-up, not the tolerance, sets that error -- at 20-30 %
+    less time than rtol 1e-4."""
     from simulator.params import default_preset
 
     base = base or default_preset()
@@ -269,7 +274,7 @@ def full_response(
     from simulator.cycle import simulate
     from simulator.monitoring import observe
     from simulator.params import OperatingPoint
-    from simulator.wear import cycle_wear
+    from simulator.wear import mixed_wear_rate
 
     params = unit_params_to_sim(unit, clearance, base)
     if state is not None:
@@ -279,9 +284,15 @@ def full_response(
         # that makes the cycle-mean speed the set-point either way)
         params = params.with_(solver__warmup_cycles=1)
     res = simulate(OperatingPoint(speed_rpm, load_nm), params, initial_state=state)
-    w = cycle_wear(res, n_shell=180)
-    feats, sig = observe(
-        res, structure, rng, band=band, n_cycles=physics.n_cycles, fs=physics.fs, return_signal=True
+    feats, sig, prof = observe(
+        res,
+        structure,
+        rng,
+        band=band,
+        n_cycles=physics.n_cycles,
+        fs=physics.fs,
+        return_signal=True,
+        return_profile=True,
     )
     vec = np.array([feats[k] for k in FEATURE_NAMES], dtype=np.float64)
     i = int(np.argmin(res.hmin))
@@ -292,12 +303,12 @@ def full_response(
         signal = np.zeros(n, dtype=np.float32)
         signal[: min(n, x.size)] = x[:n]
     return Response(
-        wear_rate=w.mean_rate_mixed,
+        wear_rate=mixed_wear_rate(res),
         hmin=min(float(res.hmin.min()), res.h_min_fine),
         hmin_shell_deg=float(res.hmin_shell_deg[i]),
         eccentricity=float(res.eccentricity[i]),
         features=vec,
-        se_profile=se_profile(sig, band),
+        se_profile=se_profile(prof),
         signal=signal,
         mean_speed_rpm=res.mean_speed_rpm,
         mean_brake_torque=res.mean_brake_torque,

@@ -113,7 +113,7 @@ def _node_job(args):
     from simulator.monitoring import observe
     from simulator.params import OperatingPoint, default_preset
     from simulator.vibration import Structure
-    from simulator.wear import cycle_wear
+    from simulator.wear import mixed_wear_rate
 
     from .backend import EnvPhysics, se_profile
 
@@ -130,19 +130,18 @@ def _node_job(args):
     rates = []
     for sig in grid_rough:
         r2 = params.with_(surface__roughness=sig)
-        w = cycle_wear(_with_params(res, r2), n_shell=360)
-        rates.append(w.mean_rate_mixed)
+        rates.append(mixed_wear_rate(_with_params(res, r2)))
     band = nominal_band()
     feats = np.empty((n_seeds, len(FEATURE_NAMES)))
     profs = []
     st = Structure.nominal()
     for s in range(n_seeds):
         rng = np.random.default_rng([node_seed, s])
-        f, sigv = observe(
-            res, st, rng, band=band, n_cycles=physics.n_cycles, fs=physics.fs, return_signal=True
+        f, prof = observe(
+            res, st, rng, band=band, n_cycles=physics.n_cycles, fs=physics.fs, return_profile=True
         )
         feats[s] = [f[k] for k in FEATURE_NAMES]
-        profs.append(se_profile(sigv, band))
+        profs.append(se_profile(prof))
     i = int(np.argmin(res.hmin))
     return {
         "log_rate": np.log(np.maximum(np.array(rates), 1e-40)),

@@ -145,7 +145,8 @@ def envelope_features(
     samples_per_cycle: int = 512,
     *,
     window_deg: tuple = CYLINDER_WINDOW_DEG,
-) -> dict[str, float]:
+    return_profile: bool = False,
+):
     """Vibration features of one record, keyed by :data:`FEATURE_NAMES`.
 
     Raw-signal statistics (about the mean): ``rms`` = sqrt(mean x^2), ``peak``
@@ -188,11 +189,16 @@ def envelope_features(
         Angle-domain samples per 720 deg.
     window_deg : tuple of float
         Window relative to each firing TDC [deg]; width at most 720.
+    return_profile : bool
+        Also return the cycle-averaged angle-domain SE the window peaks are read from.
 
     Returns
     -------
     dict of str to float
         One entry per :data:`FEATURE_NAMES`, in that order.
+    profile : ndarray (samples_per_cycle,)
+        With ``return_profile``: the cycle-averaged SE at ``k 720 / samples_per_cycle``
+        deg of the monitored cylinder's crank angle [(m/s^2)^2].
     """
     x = np.asarray(x, dtype=float)
     th = np.asarray(crank_angle_rad, dtype=float)
@@ -274,7 +280,8 @@ def envelope_features(
     out["se_kurtosis"] = se_kurt
     out["speed_rpm"] = float(speed_rpm)
     out["load_nm"] = float(load_nm)
-    return {k: out[k] for k in FEATURE_NAMES}
+    feats = {k: out[k] for k in FEATURE_NAMES}
+    return (feats, prof) if return_profile else feats
 
 
 def features_to_array(features: dict) -> np.ndarray:

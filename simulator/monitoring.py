@@ -408,6 +408,7 @@ def observe(
     fs: float = 51200.0,
     maskers: MaskerParams | None = None,
     return_signal: bool = False,
+    return_profile: bool = False,
 ):
     """Features of one ``n_cycles``-cycle accelerometer record of a simulated cycle.
 
@@ -435,17 +436,21 @@ def observe(
         Masker levels (calibrated defaults if omitted).
     return_signal : bool
         Also return the :class:`~simulator.vibration.VibrationSignal`.
+    return_profile : bool
+        Also return the cycle-averaged squared envelope against crank angle (512
+        points per 720 deg, :func:`~simulator.features.envelope_features`).
 
     Returns
     -------
-    dict of str to float, or (dict, VibrationSignal)
-        Features keyed by :data:`~simulator.features.FEATURE_NAMES`.
+    dict of str to float, or a tuple
+        Features keyed by :data:`~simulator.features.FEATURE_NAMES`; with either flag
+        ``(features, signal)``, ``(features, profile)`` or ``(features, signal, profile)``.
     """
     b = _check_band(_band_tuple(band), fs)
     inputs = vibration_inputs(result)
     sig = synthesize(inputs, structure, rng, n_cycles=n_cycles, fs=fs, maskers=maskers)
     _, tdc_deg = cylinder_order(result.params.engine)
-    feats = envelope_features(
+    feats, prof = envelope_features(
         sig.x,
         sig.fs,
         sig.crank_angle_rad,
@@ -454,8 +459,10 @@ def observe(
         0,
         float(result.op.speed_rpm),
         float(result.op.load_nm),
+        return_profile=True,
     )
-    return (feats, sig) if return_signal else feats
+    extra = ((sig,) if return_signal else ()) + ((prof,) if return_profile else ())
+    return (feats, *extra) if extra else feats
 
 
 # --------------------------------------------------------------------------- knock indicator

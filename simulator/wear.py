@@ -47,6 +47,8 @@ __all__ = [
     "asperity_force",
     "CycleWear",
     "cycle_wear",
+    "mixed_wear_rate",
+    "asperity_load",
     "BearingWearState",
     "advance_wear",
 ]
@@ -306,6 +308,71 @@ class CycleWear:
     def mean_rate(self, mode: str) -> float:
         """Cycle-mean volume rate of the chosen law [m^3/s]."""
         return self.mean_rate_paper if mode == "paper" else self.mean_rate_mixed
+
+
+@njit(cache=True)
+def asperity_load(e, c, R, L, sigma, pscale, log_table, glx, glw):
+    """Greenwood-Tripp asperity load of a round bore, ``R L integral p_a dpsi`` [N].
+
+    The scalar load (sum of |p_a| dA) that the mixed Archard law multiplies, where
+    :func:`asperity_force` gives the vector; 16-point Gauss-Legendre over the arc where
+    ``h < GT_LAMBDA_MAX sigma``, on the whole shell for a centred journal.
+    """
+    hmin = c - e
+    if hmin >= GT_LAMBDA_MAX * sigma:
+        return 0.0
+    if e <= 0.0:
+        return pscale * R * L * 2.0 * math.pi * _f52(c / sigma, log_table)
+    cosd = (c - GT_LAMBDA_MAX * sigma) / e
+    if cosd < -1.0:
+        cosd = -1.0
+    half = math.acos(cosd)
+    s = 0.0
+    for k in range(glx.shape[0]):
+        s += glw[k] * _f52((c - e * math.cos(half * glx[k])) / sigma, log_table)
+    return pscale * R * L * half * s
+
+
+@njit(cache=True)
+def _mixed_rate_series(e, us, c, R, L, sigma, pscale, k_h, log_table, glx, glw):
+    out = np.zeros(e.shape[0])
+    for i in range(e.shape[0]):
+        if c - e[i] < GT_LAMBDA_MAX * sigma:
+            out[i] = k_h * us[i] * asperity_load(e[i], c, R, L, sigma, pscale, log_table, glx, glw)
+    return out
+
+
+def mixed_wear_rate(result) -> float:
+    """Cycle-mean volume wear rate of the mixed law for a round bore [m^3/s].
+
+    ``(K/H) <U_s W_a>`` with ``W_a`` from :func:`asperity_load` at each output instant
+    (time mean by the trapezoid rule). The same quantity as
+    :attr:`CycleWear.mean_rate_mixed`, without the shell map: the quadrature follows the
+    contact arc, which at large clearance is only a few degrees wide (a 2-degree shell
+    grid puts about five points across it), so this is the more accurate of the two
+    and costs well under a millisecond. The environment and its surrogate table use it.
+    """
+    p: SimulationParams = result.params
+    sf, bp = p.surface, p.bearing
+    k_h = sf.wear_coefficient / sf.hardness_pa
+    e = np.ascontiguousarray(result.eccentricity * bp.clearance, dtype=float)
+    us = np.ascontiguousarray(
+        bp.radius * np.abs(result.crank_speed - result.rod_speed), dtype=float
+    )
+    rate = _mixed_rate_series(
+        e,
+        us,
+        bp.clearance,
+        bp.radius,
+        bp.length,
+        sf.roughness,
+        sf.gt_constant * sf.e_star,
+        k_h,
+        GT_LOG_TABLE,
+        _GL_X,
+        _GL_W,
+    )
+    return _time_mean(result.time_s, rate)
 
 
 def _time_mean(t, x):

@@ -20,6 +20,7 @@ from simulator.wear import (  # noqa: PLC2701 - kernel inputs under test
     asperity_pressure,
     asperity_table,
     gt_vector,
+    mixed_wear_rate,
     cycle_wear,
     gt_f52,
     gt_f52_fit,
@@ -100,6 +101,17 @@ def test_tabulated_asperity_force_matches_quadrature(clearance):
 def worn_mixed():
     p = default_preset(bearing__clearance=400e-6)
     return simulate(OperatingPoint(3000, 110), p)
+
+
+def test_mixed_wear_rate_equals_shell_map_rate(worn_mixed):
+    """The env's fast mixed rate (Gauss-Legendre over the contact arc at each instant)
+    and cycle_wear's shell-map rate are the same time mean of (K/H) U_s W_a: at 400 um /
+    3000 rpm / 110 N m they agree within 1e-3 on a 1440-point shell (rectangle rule on
+    a periodic integrand resolved by ~20 points across the arc; measured 2e-5), and the
+    rate is positive (the film is below 6 sigma there)."""
+    fast = mixed_wear_rate(worn_mixed)
+    assert fast > 0.0
+    assert cycle_wear(worn_mixed, n_shell=1440).mean_rate_mixed == pytest.approx(fast, rel=1e-3)
 
 
 def test_local_wear_integrates_to_volume_rate(worn_mixed):
