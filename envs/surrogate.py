@@ -86,24 +86,11 @@ def cache_dir() -> str:
     return d
 
 
-_CODE_DIGEST = []
-
-
 def _code_digest() -> str:
     """SHA-256 over the simulator package's sources and this module (cached)."""
-    if not _CODE_DIGEST:
-        import simulator
+    from simulator.io import code_digest
 
-        h = hashlib.sha256()
-        root = os.path.dirname(simulator.__file__)
-        files = sorted(f for f in os.listdir(root) if f.endswith((".py", ".npz")))
-        for f in files:
-            with open(os.path.join(root, f), "rb") as fh:
-                h.update(f.encode() + fh.read())
-        with open(__file__, "rb") as fh:
-            h.update(fh.read())
-        _CODE_DIGEST.append(h.hexdigest())
-    return _CODE_DIGEST[0]
+    return code_digest(__file__)
 
 
 def _node_job(args):
@@ -206,6 +193,7 @@ class ResponseTable:
                 "version": __version__,
                 "base": default_preset().to_dict(),
                 "features": list(FEATURE_NAMES),
+                "code": _code_digest(),
             },
             sort_keys=True,
             default=str,

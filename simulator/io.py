@@ -13,7 +13,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["atomic_write_text", "write_json", "write_dataframe_csv", "to_jsonable"]
+__all__ = ["atomic_write_text", "write_json", "write_dataframe_csv", "to_jsonable", "code_digest"]
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -61,3 +61,26 @@ def write_json(path, data) -> None:
 def write_dataframe_csv(path, df) -> None:
     """Write a pandas DataFrame as CSV, atomically."""
     atomic_write_text(path, df.to_csv(index=False))
+
+
+_CODE_DIGEST: dict = {}
+
+
+def code_digest(*extra_files) -> str:
+    """SHA-256 over the ``simulator`` package's sources and data (``*.py``, ``*.npz``)
+    and any ``extra_files``: the key under which long jobs cache results, so that a
+    change of the physics code never reuses a stale result (cached per process)."""
+    key = tuple(os.path.abspath(f) for f in extra_files)
+    if key not in _CODE_DIGEST:
+        import hashlib
+
+        h = hashlib.sha256()
+        root = os.path.dirname(os.path.abspath(__file__))
+        for f in sorted(f for f in os.listdir(root) if f.endswith((".py", ".npz"))):
+            with open(os.path.join(root, f), "rb") as fh:
+                h.update(f.encode() + fh.read())
+        for path in key:
+            with open(path, "rb") as fh:
+                h.update(fh.read())
+        _CODE_DIGEST[key] = h.hexdigest()
+    return _CODE_DIGEST[key]

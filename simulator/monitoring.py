@@ -85,6 +85,16 @@ preset, 3000 rpm / 80 N m, normal clearance, default maskers, 4 records, seeds o
 """
 
 KNOCK_SEEDS = (0, 1, 2, 3, 4, 5, 6, 7)
+
+#: Output points per 720 deg cycle for vibration studies (the knock tables, ``bigend
+#: vibration``, the paper study): 0.125 deg. The knock is an impact lasting about a
+#: degree; the synthesis interpolates the force between output points, so a coarse
+#: grid misstates its impulse. At 3000 rpm / 80 N m / 400 um (the 152 kN impact) the
+#: knock indicator is 9.47 at 1440 points, 5.54 at 2880, 5.25 / 5.27 / 5.28 at 5760 /
+#: 11520 / 23040 (8 seeds, measured); the other conditions of the study move by under
+#: 2 % from 1440 to 5760. The environment keeps the default 1440 points (speed), the same
+#: in its full and surrogate fidelities.
+VIBRATION_POINTS_PER_CYCLE = 5760
 """Default seeds of :func:`knock_indicator` (8 records of 16 cycles)."""
 
 F_MIN_HZ = 800.0
@@ -577,9 +587,15 @@ def knock_table(
     for n in speeds_rpm:
         for q in loads_nm:
             op = OperatingPoint(n, q)
-            res = [(None, rigid_joint_result(op, get_preset(preset)))]
+            p0 = get_preset(preset, solver__points_per_cycle=VIBRATION_POINTS_PER_CYCLE)
+            res = [(None, rigid_joint_result(op, p0))]
             for c in clearances_um:
-                res.append((c, simulate(op, get_preset(preset, bearing__clearance=c * 1e-6))))
+                p = get_preset(
+                    preset,
+                    bearing__clearance=c * 1e-6,
+                    solver__points_per_cycle=VIBRATION_POINTS_PER_CYCLE,
+                )
+                res.append((c, simulate(op, p)))
             for c, r in res:
                 kr = knock_ratios(r, seeds, **kwargs)
                 rows.append(
@@ -661,7 +677,11 @@ def run_vibration(
     check_range("clearance_um", clearance_um, 1.0, 2000.0, unit="um")
     cycles = int(check_range("cycles", cycles, 1, 256))
     op = OperatingPoint(speed_rpm, load_nm)
-    params = get_preset(preset, bearing__clearance=float(clearance_um) * 1e-6)
+    params = get_preset(
+        preset,
+        bearing__clearance=float(clearance_um) * 1e-6,
+        solver__points_per_cycle=VIBRATION_POINTS_PER_CYCLE,
+    )
     result = simulate(op, params)
     structure = _nominal_structure()
     band = NOMINAL_BAND_HZ

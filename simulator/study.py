@@ -8,6 +8,7 @@ for each preset, in parallel over the cores with a progress bar, and writes:
 * ``report.md``: ours against the paper side by side.
 
 Every finished condition is cached in ``conditions/`` (JSON summary and NPZ traces,
+reused only under the same :func:`condition_key`: parameters, seeds and simulator code;
 written atomically), so an interrupted run resumes where it stopped. One parameter set
 per preset serves all 27 rows: nothing is tuned per condition.
 """
@@ -89,11 +90,11 @@ def simulate_condition(
 ) -> tuple[dict, dict]:
     """Simulate one Table III condition; returns (row, traces)."""
     from .cycle import simulate
-    from .params import OperatingPoint, get_preset
+    from .params import OperatingPoint
     from .wear import cycle_wear
 
     t0 = time.perf_counter()
-    params = get_preset(preset, bearing__clearance=clearance_um * 1e-6)
+    params = _condition_params(preset, clearance_um)
     res = simulate(OperatingPoint(speed, load), params)
     w = cycle_wear(res)
     s = res.summary()
@@ -105,6 +106,7 @@ def simulate_condition(
     if knock_indicator is not None and knock_seeds > 0:
         knock = float(knock_indicator(res, seeds=range(knock_seeds)))
     row = {
+        "cache_key": condition_key(preset, no, knock_seeds),
         "preset": preset,
         "no": no,
         "speed_rpm": speed,
@@ -149,12 +151,49 @@ def _save_condition(out_dir, row, traces):
     write_json(jpath, row)  # JSON last: its presence marks the condition complete
 
 
-def _load_condition(out_dir, preset, no):
+def _condition_params(preset: str, clearance_um: float):
+    """Parameters of one study condition: the preset at the clearance, with the 0.125 deg
+    output the knock indicator needs to resolve the impact (monitoring.py)."""
+    from .monitoring import VIBRATION_POINTS_PER_CYCLE
+    from .params import get_preset
+
+    return get_preset(
+        preset,
+        bearing__clearance=clearance_um * 1e-6,
+        solver__points_per_cycle=VIBRATION_POINTS_PER_CYCLE,
+    )
+
+
+def condition_key(preset: str, no: int, knock_seeds: int) -> str:
+    """What a cached condition was computed from: the condition, the preset's
+    parameters, the knock seeds and the simulator's code (:func:`simulator.io.code_digest`).
+    A cached result is reused only under the same key."""
+    import hashlib
+
+    from .io import code_digest
+
+    _, s, l, c = CONDITIONS[no - 1]
+    blob = json.dumps(
+        {
+            "condition": [preset, no, s, l, c],
+            "params": _condition_params(preset, c).to_dict(),
+            "knock_seeds": int(knock_seeds),
+            "code": code_digest(),
+        },
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _load_condition(out_dir, preset, no, key=None):
     jpath, npath = _cache_paths(out_dir, preset, no)
     if not (os.path.exists(jpath) and os.path.exists(npath)):
         return None
     with open(jpath) as fh:
         row = json.load(fh)
+    if key is not None and row.get("cache_key") != key:
+        return None  # computed from other parameters or code: recompute
     with np.load(npath) as z:
         traces = {k: z[k] for k in z.files}
     return row, traces
@@ -196,7 +235,7 @@ def run_paper(
     todo = []
     for p in presets:
         for no, s, l, c in CONDITIONS:
-            cached = _load_condition(out_dir, p, no)
+            cached = _load_condition(out_dir, p, no, condition_key(p, no, knock_seeds))
             if cached is not None:
                 results[(p, no)] = cached
             else:
@@ -243,6 +282,7 @@ def run_paper(
 def _write_tables(out_dir, rows):
     import pandas as pd
 
+    rows = [{k: v for k, v in r.items() if k != "cache_key"} for r in rows]
     df = pd.DataFrame(rows)
     from .io import write_dataframe_csv
 

@@ -21,7 +21,11 @@ from simulator.vibration import Structure, VibrationSignal
 
 
 def _sim(rpm, load, c_um, preset=default_preset):
-    return simulate(OperatingPoint(rpm, load), preset(bearing__clearance=c_um * 1e-6))
+    # the knock paths' resolution (monitoring.VIBRATION_POINTS_PER_CYCLE)
+    p = preset(
+        bearing__clearance=c_um * 1e-6, solver__points_per_cycle=M.VIBRATION_POINTS_PER_CYCLE
+    )
+    return simulate(OperatingPoint(rpm, load), p)
 
 
 @pytest.fixture(scope="module")

@@ -19,11 +19,11 @@ from simulator.wear import (  # noqa: PLC2701 - kernel inputs under test
     asperity_force_tab,
     asperity_pressure,
     asperity_table,
-    gt_vector,
-    mixed_wear_rate,
     cycle_wear,
     gt_f52,
     gt_f52_fit,
+    gt_vector,
+    mixed_wear_rate,
 )
 
 
