@@ -78,7 +78,9 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
     K = table.shape[4]
     la0 = np.log(a0)
     ws = np.empty(4)
+    wl = np.empty(4)
     wc = np.empty(4)
+    wv = np.empty(4)
     for n in range(q.shape[0]):
         i0, f0 = _locate(a0, q[n, 0])
         i1, f1 = _locate(a1, q[n, 1])
@@ -103,21 +105,29 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
         # log wear rate: cubic in log speed and log clearance (it is curved along both:
         # multilinear was 1-3 % low between nodes), linear in load, viscosity, log sigma
         s0 = _cubic_weights(la0, math.log(q[n, 0]), ws)
+        s1 = i1
+        wl[0] = 1.0 - f1
+        wl[1] = f1
+        wl[2] = 0.0
+        wl[3] = 0.0
         s2 = _cubic_weights(a2, q[n, 2], wc)
+        s3 = _cubic_weights(a3, q[n, 3], wv)
         lr0 = 0.0
         lr1 = 0.0
         for p0 in range(4):
             if ws[p0] == 0.0:
                 continue
-            for p2 in range(4):
-                if wc[p2] == 0.0:
+            for p1 in range(4):
+                if wl[p1] == 0.0:
                     continue
-                for b1 in range(2):
-                    for b3 in range(2):
-                        w = ws[p0] * wc[p2] * (f1 if b1 else 1.0 - f1) * (f3 if b3 else 1.0 - f3)
-                        if w == 0.0:
+                for p2 in range(4):
+                    if wc[p2] == 0.0:
+                        continue
+                    for p3 in range(4):
+                        if wv[p3] == 0.0:
                             continue
-                        row = table[s0 + p0, i1 + b1, s2 + p2, i3 + b3]
+                        w = ws[p0] * wl[p1] * wc[p2] * wv[p3]
+                        row = table[s0 + p0, s1 + p1, s2 + p2, s3 + p3]
                         lr0 += w * row[j]
                         lr1 += w * row[j + 1]
         v = lr0 * (1.0 - fr) + lr1 * fr

@@ -227,6 +227,13 @@ class Response:
 
 SE_PROFILE_POINTS = 128
 
+#: Lead of the full fidelity's warm start [deg]: each step integrates from 180 deg before
+#: its cycle, from the previous step's state there. Against a cold start with 3 warm-up
+#: cycles at rtol 1e-6, after set-point changes between 1500/50 and 3000/110 (100-470 um):
+#: wear rate within 0.7 %, bearing force within 1.3 % of its peak (6.5 % at 2000 rpm /
+#: 50 N m / 470 um, where the 2-cycle warm start gave 8 %), as close as a full warm-up cycle.
+WARM_LEAD_DEG = 180.0
+
 
 def se_profile(profile) -> np.ndarray:
     """The observation's cycle-averaged squared envelope against crank angle, in
@@ -277,13 +284,17 @@ def full_response(
     from simulator.wear import mixed_wear_rate
 
     params = unit_params_to_sim(unit, clearance, base)
+    op = OperatingPoint(speed_rpm, load_nm)
     if state is not None:
-        # warm start from the previous step, plus one warm-up cycle: the knock happens
-        # just after the firing TDC that opens the cycle, so a new set-point needs a
-        # cycle to settle before the reported one (the crank speed starts at the value
-        # that makes the cycle-mean speed the set-point either way)
-        params = params.with_(solver__warmup_cycles=1)
-    res = simulate(OperatingPoint(speed_rpm, load_nm), params, initial_state=state)
+        # warm start from the previous step's state WARM_LEAD_DEG before the end of its
+        # cycle: the knock happens just after the firing TDC that opens the cycle, so a new
+        # set-point must settle before the reported cycle; it does within about 60 deg
+        # (simulate's lead_deg), so 1.25 cycles replace a warm-up cycle plus the cycle
+        res = simulate(
+            op, params.with_(solver__warmup_cycles=0), initial_state=state, lead_deg=WARM_LEAD_DEG
+        )
+    else:
+        res = simulate(op, params)
     feats, sig, prof = observe(
         res,
         structure,
@@ -312,5 +323,5 @@ def full_response(
         signal=signal,
         mean_speed_rpm=res.mean_speed_rpm,
         mean_brake_torque=res.mean_brake_torque,
-        state_end=res.state_end,
+        state_end=res.state_at(720.0 - WARM_LEAD_DEG),
     )

@@ -40,7 +40,7 @@ __all__ = ["SurrogateGrid", "ResponseTable", "GRIDS", "cache_dir"]
 class SurrogateGrid:
     """Axes of the response table (SI units: rpm, N m, m, Pa s, m)."""
 
-    speed_rpm: tuple = (1500.0, 1875.0, 2250.0, 2625.0, 3000.0)
+    speed_rpm: tuple = (1500.0, 1625.0, 1750.0, 1875.0, 2000.0, 2125.0, 2250.0, 2625.0, 3000.0)
     load_nm: tuple = (50.0, 65.0, 80.0, 95.0, 110.0)
     clearance: tuple = tuple(float(v) for v in np.geomspace(85e-6, 470e-6, 13))
     viscosity: tuple = (0.008, 0.0103, 0.0127, 0.015)

@@ -182,6 +182,14 @@ class CycleResult:
         """Time-mean dynamometer torque [N m]."""
         return float(_time_mean(self.time_s, self.brake_torque))
 
+    def state_at(self, crank_deg: float) -> np.ndarray:
+        """``[theta_dot, ex, ey, ex_dot, ey_dot]`` at an output sample of the cycle (a warm
+        start for :func:`simulate` with ``lead_deg = 720 - crank_deg``)."""
+        k = int(round(float(crank_deg) / (720.0 / (self.crank_deg.size - 1))))
+        if not 0 <= k < self.crank_deg.size or abs(self.crank_deg[k] - crank_deg) > 1e-6:
+            raise ValueError(f"crank_deg={crank_deg!r} is not an output sample of this cycle")
+        return np.array([self.crank_speed[k], self.ex[k], self.ey[k], self.dex[k], self.dey[k]])
+
     def film_thickness(self, n_shell: int = 360):
         """Film thickness around the shell against crank angle.
 
@@ -282,6 +290,7 @@ def simulate(
     load_nm: float | None = None,
     cycles: int | None = None,
     initial_state: np.ndarray | None = None,
+    lead_deg: float = 0.0,
 ) -> CycleResult:
     """Simulate the engine to a periodic cycle and return the last one.
 
@@ -300,6 +309,14 @@ def simulate(
         seed Table II otherwise. Only the journal entries are used (coupled: ``ex, ey,
         ex_dot, ey_dot``; mobility: ``ex, ey``); the crank speed always starts from the
         value that makes the cycle-mean speed the set-point.
+    lead_deg : float
+        Start this many degrees before the first cycle, a multiple of 2 deg in [0, 720)
+        (coupled dynamics only): ``initial_state`` is then the state at crank angle
+        ``720 - lead_deg`` (e.g. :meth:`CycleResult.state_at` of the previous result), the
+        crank speed and controller start from the rigid engine's periodic values there.
+        A warm start at a new set-point settles within about 60 deg, so
+        ``warmup_cycles = 0`` with a lead of 180 deg integrates 1.25 cycles where a
+        warm-up cycle costs 2 (the environment's full fidelity).
 
     Returns
     -------
@@ -318,18 +335,31 @@ def simulate(
         from .reynolds_loop import simulate_reynolds
 
         return simulate_reynolds(op, params, ncyc, initial_state=initial_state)
+    lead_deg = float(check_range("lead_deg", lead_deg, 0.0, 720.0, hi_open=True, unit="deg"))
+    k_lead = int(round(lead_deg / 2.0))
+    if abs(lead_deg - 2.0 * k_lead) > 1e-9:
+        raise ValueError(f"lead_deg={lead_deg!r}: must be a multiple of 2 deg in [0, 720)")
     pres = calibrate_pressure(op, params.engine, params.combustion, params.friction)
     table = np.ascontiguousarray(pres.p)
     P = parameter_vector(params, op)
     mobility = params.options.dynamics == "mobility"
     npts = sol.mobility_points if mobility else sol.points_per_cycle
+    if k_lead and mobility:
+        raise ValueError("lead_deg applies to the coupled dynamics only")
     theta_end = 4.0 * math.pi * ncyc
     theta_out = np.linspace(theta_end - 4.0 * math.pi, theta_end, npts + 1)
     rgrid = rigid_grid(0.0, 4.0 * math.pi / 360, 360, P, table)
     w0 = _initial_speed(P, table, op.omega, 360, rgrid)
+    theta0 = -math.radians(2.0 * k_lead)
+    z0 = 0.0
+    if k_lead:
+        # the rigid engine's periodic crank speed and controller state at 720 - lead
+        T0, _ = rigid_engine_cycle_grid(0.0, w0, 0.0, 360, P, table, rgrid)
+        w0, z0 = float(T0[360 - k_lead, 1]), float(T0[360 - k_lead, 7])
     if not mobility:
         y0 = np.zeros(7)
         y0[0] = w0
+        y0[5] = z0
         if initial_state is not None:
             # journal position and velocity only: the crank speed follows the new set-point
             y0[1:5] = np.asarray(initial_state, dtype=float)[1:5]
@@ -345,7 +375,7 @@ def simulate(
             ]
         )
         Y, st, Fo = integrate_coupled(
-            0.0, y0, theta_out, P, table, atol, sol.rtol, 1e-4, sol.max_steps
+            theta0, y0, theta_out, P, table, atol, sol.rtol, 1e-4, sol.max_steps
         )
         status = int(st[5])
         if status != 0:

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.fft as sfft
+from numba import njit
 from scipy import signal as ssig
 
 from simulator._validation import check_finite_array, check_range
@@ -583,6 +584,48 @@ class VibrationSignal:
 
 
 # --------------------------------------------------------------------------- synthesis
+@njit(cache=True)
+def _smooth_forces(th_s, dth, fx, fy, gas, comb, shift, out):
+    """Bearing and gas forces at the record's samples (rows 0-5 of ``out``).
+
+    The one simulated cycle (``n`` points, step ``dth``) is repeated over ``nc`` cycles and
+    read at each sample's crank angle ``th_s`` by linear interpolation (the record is
+    periodic: the point after the last wraps to the first). Gas row ``c`` is
+    ``gas[c] * comb[j, c]`` with ``j`` the cylinder's own cycle, which begins ``shift[c]``
+    points into the record (at its gas-exchange TDC, where the pressure is near its
+    minimum, so the per-cycle factor steps where the force is small).
+    """
+    n = fx.shape[0]
+    nc = comb.shape[0]
+    ng = gas.shape[0]
+    total = nc * n
+    # gas rows over the record's crank-angle grid (closed), each cycle of a cylinder
+    # scaled by its own factor
+    g = np.empty((ng, total + 1))
+    for c in range(ng):
+        for j in range(nc):
+            f = comb[j, c]
+            for k in range(n):
+                idx = (j * n + k + shift[c]) % total
+                g[c, idx] = gas[c, idx % n] * f
+        g[c, total] = g[c, 0]
+    base = 0  # start of the cycle holding grid point i (i is non-decreasing in s)
+    for s in range(th_s.shape[0]):
+        u = th_s[s] / dth
+        i = int(u)
+        if i > total - 1:
+            i = total - 1
+        w = u - i
+        while i >= base + n:
+            base += n
+        k0 = i - base
+        k1 = k0 + 1 if k0 + 1 < n else 0
+        out[0, s] = fx[k0] + w * (fx[k1] - fx[k0])
+        out[1, s] = fy[k0] + w * (fy[k1] - fy[k0])
+        for c in range(ng):
+            out[2 + c, s] = g[c, i] + w * (g[c, i + 1] - g[c, i])
+
+
 def _half_sine_train(times, amps, duration, fs, m):
     """Sum of half-sine pulses starting at ``times`` [s], on an ``m``-sample circular grid."""
     n_p = int(math.ceil(duration * fs)) + 1
@@ -688,23 +731,17 @@ def synthesize(
     dp = (p - p.min(axis=1)[:, None]) * structure.cylinder_gain[:, None]
     tdc = np.asarray(inputs.cylinder_tdc_rad)
     n_tdc = np.round(tdc / dth).astype(np.int64)
-    grid = np.empty((2 + N_CYL, nc * n + 1), dtype=np.float32)
-    grid[0, :-1] = np.tile(inputs.bearing_fx, nc)
-    grid[1, :-1] = np.tile(inputs.bearing_fy, nc)
-    for c in range(N_CYL):
-        # the cylinder's cycles start at its gas-exchange TDC, where p is near its minimum
-        fac = np.roll(np.repeat(comb[:, c], n), int(n_tdc[c]) - n // 2)
-        grid[2 + c, :-1] = area * np.tile(dp[c], nc) * fac
-    grid[:, -1] = grid[:, 0]
-    u = th_s / dth
-    i = np.minimum(u.astype(np.int64), nc * n - 1)
-    w = (u - i).astype(np.float32)
     forces = np.empty((len(PATHS), m), dtype=np.float32)
-    np.take(grid, i, axis=1, out=forces[: 2 + N_CYL])
-    g1 = np.take(grid, i + 1, axis=1)
-    g1 -= forces[: 2 + N_CYL]
-    g1 *= w
-    forces[: 2 + N_CYL] += g1
+    _smooth_forces(
+        th_s,
+        dth,
+        np.ascontiguousarray(inputs.bearing_fx, dtype=np.float64),
+        np.ascontiguousarray(inputs.bearing_fy, dtype=np.float64),
+        np.ascontiguousarray(area * dp, dtype=np.float64),
+        np.ascontiguousarray(comb, dtype=np.float64),
+        (n_tdc - n // 2).astype(np.int64),
+        forces,
+    )
 
     # ---- broadband combustion bursts gated after each firing TDC (gas paths) ----
     if m_p.burst_fraction > 0:

@@ -34,6 +34,12 @@ def knock_3000():
 
 
 @pytest.fixture(scope="module")
+def cycle_3000():
+    """The same point on the simulator's default 0.5 deg grid (1440 intervals)."""
+    return simulate(OperatingPoint(3000, 80), default_preset(bearing__clearance=400e-6))
+
+
+@pytest.fixture(scope="module")
 def nominal():
     return Structure.nominal()
 
@@ -49,8 +55,8 @@ def test_cylinder_order_monitored_first_then_firing_order():
     )
 
 
-def test_vibration_inputs_drop_the_endpoint_and_keep_the_cycle(knock_3000):
-    r = knock_3000
+def test_vibration_inputs_drop_the_endpoint_and_keep_the_cycle(cycle_3000):
+    r = cycle_3000
     inp = M.vibration_inputs(r)
     n = r.crank_deg.size - 1
     assert inp.n == n == 1440
@@ -69,8 +75,8 @@ def test_vibration_inputs_drop_the_endpoint_and_keep_the_cycle(knock_3000):
     assert abs(r.crank_speed[-1] - r.crank_speed[0]) < 0.01 * r.crank_speed.mean()
 
 
-def test_gas_rows_sit_at_each_cylinders_firing_tdc(knock_3000):
-    r = knock_3000
+def test_gas_rows_sit_at_each_cylinders_firing_tdc(cycle_3000):
+    r = cycle_3000
     inp = M.vibration_inputs(r)
     tab = r.pressure.p
     assert inp.cylinder_tdc_rad == pytest.approx((0.0, math.pi, 2 * math.pi, 3 * math.pi))
