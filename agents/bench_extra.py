@@ -89,10 +89,20 @@ def bench_vibration(quick: bool = False) -> dict:
 
 
 def _steps_per_second(env, action, n_steps):
+    """Steps per second under a fixed ``action``, or, with ``action=None``, a seeded
+    uniform random action each step (a new set-point every step)."""
+    import numpy as np
+
     env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    acts = (
+        [action] * n_steps
+        if action is not None
+        else list(rng.uniform(-1, 1, (n_steps, 2)).astype(np.float32))
+    )
     t0 = time.perf_counter()
-    for _ in range(n_steps):
-        _, _, term, trunc, _ = env.step(action)
+    for a in acts:
+        _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
     return n_steps / (time.perf_counter() - t0)
@@ -103,7 +113,9 @@ def bench_env(quick: bool = False) -> dict:
     fidelity, and the batched vector env with 64 sub-envs (steps summed over sub-envs).
 
     The surrogate uses the ``default`` grid (built and cached on first use: minutes) unless
-    ``quick``, which uses the ``coarse`` grid; the action is the mid set-point.
+    ``quick``, which uses the ``coarse`` grid; the action is the mid set-point (2250 rpm,
+    80 N m), and the full fidelity is also timed under random actions (a new set-point,
+    hence a settling transient, every step).
     """
     import gymnasium as gym
     import numpy as np
@@ -126,6 +138,7 @@ def bench_env(quick: bool = False) -> dict:
     env = gym.make("bigend/BearingWear-v0", fidelity="full", surrogate_grid=grid)
     _steps_per_second(env, a, 2)
     out["full_steps_per_s"] = _steps_per_second(env, a, 10 if quick else 40)
+    out["full_steps_per_s_random_actions"] = _steps_per_second(env, None, 10 if quick else 40)
     vec = gym.make_vec(
         "bigend/BearingWear-v0",
         num_envs=64,

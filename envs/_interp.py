@@ -9,7 +9,21 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["interp_table"]
+__all__ = ["interp_table", "RATE_EPS", "soft_log_rate"]
+
+#: Offset of the interpolated wear rate, ``log(rate + RATE_EPS)`` [m^3/s]: 1e-3 of the rate
+#: that takes a nominal bearing to the 4x failure limit in the 1000-step time limit
+#: (0.905 mm^3/h, ``tests/envs/test_surrogate_accuracy.py``). Below the Greenwood-Tripp
+#: cut-off (film above 6 sigma all cycle) a node's rate is exactly zero; in plain log
+#: space that is a cliff that pulls its neighbours' interpolants down by orders of
+#: magnitude. With the offset the interpolant is smooth there, and rates that matter
+#: (above ~1e-3 of that floor) keep their relative accuracy.
+RATE_EPS = 2.5e-16
+
+
+def soft_log_rate(log_rate):
+    """``log(rate + RATE_EPS)`` from a table's ``log(max(rate, 1e-40))``."""
+    return np.log(np.exp(np.asarray(log_rate, dtype=np.float64)) + RATE_EPS)
 
 
 @njit(cache=True)
@@ -62,8 +76,8 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
     Parameters
     ----------
     table : ndarray (n0, n1, n2, n3, K)
-        Packed node values; the first ``n_rough`` columns are log wear rates on
-        ``rough_ax`` (log roughness), the rest are interpolated as they are.
+        Packed node values; the first ``n_rough`` columns are :func:`soft_log_rate` wear
+        rates on ``rough_ax`` (log roughness), the rest are interpolated as they are.
     a0..a3 : ndarray
         Axes (speed, load, log clearance, viscosity).
     q : ndarray (N, 5)
@@ -105,11 +119,7 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
         # log wear rate: cubic in log speed and log clearance (it is curved along both:
         # multilinear was 1-3 % low between nodes), linear in load, viscosity, log sigma
         s0 = _cubic_weights(la0, math.log(q[n, 0]), ws)
-        s1 = i1
-        wl[0] = 1.0 - f1
-        wl[1] = f1
-        wl[2] = 0.0
-        wl[3] = 0.0
+        s1 = _cubic_weights(a1, q[n, 1], wl)
         s2 = _cubic_weights(a2, q[n, 2], wc)
         s3 = _cubic_weights(a3, q[n, 3], wv)
         lr0 = 0.0
@@ -131,4 +141,4 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
                         lr0 += w * row[j]
                         lr1 += w * row[j + 1]
         v = lr0 * (1.0 - fr) + lr1 * fr
-        rate[n] = 0.0 if v < -87.0 else math.exp(v)
+        rate[n] = max(math.exp(v) - RATE_EPS, 0.0)

@@ -156,8 +156,18 @@ def test_threshold_policy_extends_life_on_a_nominal_unit(coarse_env):
     """Closed loop on the nominal unit: the condition-based policy runs harsh until the
     knock indicator crosses the default threshold, then gentle, and so outlives the harsh
     policy on the same unit. (It does not always save the unit: near 3x the initial
-    clearance the wear runs away even at the gentle set-point.)"""
-    env = gym.make("bigend/BearingWear-v0", max_episode_steps=400, **COARSE)
+    clearance the wear runs away even at the gentle set-point.) Quarter-hour steps: at 3000
+    rpm / 110 N m the wear runs away within an hour once the clearance passes about 2x
+    (207 mm^3/h at 168 um, 855 at 234 um, full simulator), faster than the knock
+    indicator rises above the threshold (about 2.2x); a one-hour step jumps from below the
+    alarm to failure (measured: 168 -> 234 -> 517 um), a quarter-hour step lets the rule
+    act (alarm at 216 um on the coarse table)."""
+    env = gym.make(
+        "bigend/BearingWear-v0",
+        max_episode_steps=1000,
+        physics={"hours_per_step": 0.25},
+        **COARSE,
+    )
     res = {
         n: rollout_episode(env, make_policy(n, env), seed=0, options=NOMINAL_UNIT)
         for n in ("harsh", "threshold")

@@ -194,9 +194,9 @@ def test_knock_indicator_trend_matrix():
         for c in (200.0, 400.0):
             assert abs(d(1500, q, c)) < 1.0, (q, c)
     # at 80 N m: 4x > 2x > normal at 2000 and 3000 rpm. At 3000 rpm with margins of several
-    # sigma: 2x weak (1 < d < 5; measured 2.7), 4x clear (d > 20; measured 51). At 2000 rpm the
+    # sigma: 2x weak (1 < d < 5; measured 2.8), 4x clear (d > 20; measured 26). At 2000 rpm the
     # order holds in the mean and, paired seed by seed, in >= 6 of 8 records (measured 7/8);
-    # the steps (0.017, 0.054) are below one sigma: a weak trend, stated as such in the docs.
+    # the steps (0.018, 0.060) are below one sigma: a weak trend, stated as such in the docs.
     q = 80
     assert 1.0 < d(3000, q, 200.0) < 5.0
     assert d(3000, q, 400.0) > 20.0
@@ -205,11 +205,11 @@ def test_knock_indicator_trend_matrix():
         r1, r2, r4 = (np.array(t[(n, q, c)]["ratios"]) for c in (100.0, 200.0, 400.0))
         assert (r2 > r1).sum() >= 6 and (r4 > r2).sum() >= 6, n
     # at 4x the indicator rises with speed, 1500 < 2000 < 3000 rpm (80 N m): in the raw mean
-    # (measured 0.93 < 1.04 < 9.2) and in the excess over each speed's floor
+    # (measured 0.93 < 1.04 < 5.2) and in the excess over each speed's floor
     assert m(1500, q, 400.0) < m(2000, q, 400.0) < m(3000, q, 400.0)
     assert d(1500, q, 400.0) < d(2000, q, 400.0) < d(3000, q, 400.0)
     # load 50 -> 110 N m at 3000 rpm / 4x changes it less than speed 2000 -> 3000 rpm at 80
-    # N m (log ratios; measured 0.89 < 2.18)
+    # N m (log ratios; measured 0.89 < 1.62)
     load_effect = abs(math.log(m(3000, 110, 400.0) / m(3000, 50, 400.0)))
     speed_effect = abs(math.log(m(3000, q, 400.0) / m(2000, q, 400.0)))
     assert load_effect < speed_effect
@@ -218,7 +218,7 @@ def test_knock_indicator_trend_matrix():
 @pytest.mark.slow
 def test_knock_indicator_paper_preset_is_weaker_but_ordered():
     # The paper preset's long-bearing film cushions the crossing more: 4x is detectable only at
-    # 3000 rpm (measured +3.4 sigma at 80 N m), normal clearance stays at the floor (+0.0).
+    # 3000 rpm (measured +3.5 sigma at 80 N m), normal clearance stays at the floor (+0.0).
     op = OperatingPoint(3000, 80)
     floor = M.knock_ratios(M.rigid_joint_result(op, paper_preset()))
     normal = M.knock_indicator(_sim(3000, 80, 100, paper_preset))
