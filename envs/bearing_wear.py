@@ -425,11 +425,13 @@ BearingWearEnv.__doc__ += (
     boundary-lubricated bearing alloy in service (K ~ 1e-6), so a 1-hour step stands for
     roughly 7000 service hours of wear; ``wear_acceleration`` (default 1) compresses it
     further. ``info["operating_hours"]`` and ``info["rul_h"]`` count env hours (steps
-    times ``hours_per_step``); ``info["wear_rate_mm3_h"]`` is per env hour. Under a
-    random policy the median unit fails after about 500 steps (quartiles 40 to beyond
-    the 1000-step limit: units differ widely in oil, roughness and wear coefficient); at
-    3000 rpm / 110 N m the nominal unit fails in about 20 steps, at 1500 rpm / 50 N m no
-    unit fails within the time limit.
+    times ``hours_per_step``); ``info["wear_rate_mm3_h"]`` is per env hour. Measured over 60
+    random units (default surrogate): under a uniform random policy the median unit fails
+    after 134 steps (quartiles 23 to beyond the 1000-step limit, 30 % reach it: units
+    differ widely in oil, roughness and wear coefficient); held at 3000 rpm / 110 N m the
+    median is 21 steps (quartiles 6-127), at the mid set-point half the units reach the
+    limit, at 1500 rpm / 50 N m 98 %. Once the clearance passes about 2x the wear runs away
+    within a few hours (hundreds of mm^3/h); set ``hours_per_step`` below 1 to resolve it.
 
     ## Arguments
 
@@ -441,9 +443,19 @@ BearingWearEnv.__doc__ += (
     | `physics` | `EnvPhysics()` | ranges, time scale, limits (a mapping is accepted) |
     | `surrogate_grid` | `"default"` | response-table grid (`"coarse"` for quick tests) |
     | `structure` | `"sampled"` | per-unit structure and band, or `"nominal"` (1) |
+    | `render_mode` | `None` | `"rgb_array"` |
 
     (1) With full fidelity; the surrogate's features are always the nominal unit's.
-    | `render_mode` | `None` | `"rgb_array"` |
+
+    ## Fidelity
+
+    ``"full"`` runs, every step, the coupled simulation at the unit's clearance (rtol 1e-3,
+    warm-started 180 deg before the cycle from the previous step's state), the mixed wear
+    law (:func:`simulator.wear.mixed_wear_rate`) and a fresh 16-cycle vibration window:
+    about 79 steps/s at a held set-point and 58 with a new set-point every step on two
+    cores. ``"surrogate"`` reads a response table the full simulator built (wear rate
+    within 5 % of the full simulator off the nodes, features drawn from each node's
+    run-to-run spread): about 30,000 steps/s, and 310,000 summed over a 64-env vector env.
 
     ## Version History
 
