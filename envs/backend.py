@@ -243,14 +243,17 @@ def se_profile(profile) -> np.ndarray:
     return prof.reshape(SE_PROFILE_POINTS, -1).mean(axis=1)
 
 
-def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 1e-3):
+def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 3e-4):
     """SimulationParams of a unit at its current (equivalent round-bore) clearance.
 
-    ``rtol`` 1e-3 for the environment's full fidelity: with the warm start plus one
-    warm-up cycle, the step's h_min, wear rate and bearing force are then within 0.04 %,
-    0.2 % and 1 % of a 4-warm-up-cycle run at rtol 1e-6 (100-470 um, 1500/50 and
-    3000/110, measured) -- the warm-up, not the tolerance, sets that error -- at 20-30 %
-    less time than rtol 1e-4."""
+    The environment's full fidelity integrates at ``rtol`` 3e-4 with dense output
+    (``solver.dense_output``: steps set by the error control, outputs interpolated).
+    With its warm start (``WARM_LEAD_DEG``), against a cold start with 3 warm-up cycles
+    at rtol 1e-6 (300 and 470 um; 1500/50, 2250/80, 3000/110): wear rate within +1.3 %,
+    h_min within 0.1 % (measured). Dense output at rtol 1e-3 would be faster still but
+    reads h_min up to 0.5 % low, and the wear rate, exponential in h_min, up to 8 % high;
+    stepping to every output at rtol 1e-3 is as accurate as dense at 3e-4 and slower.
+    """
     from simulator.params import default_preset
 
     base = base or default_preset()
@@ -260,6 +263,7 @@ def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: floa
         surface__roughness=unit.roughness,
         surface__wear_coefficient=base.surface.wear_coefficient * unit.wear_multiplier,
         solver__rtol=rtol,
+        solver__dense_output=True,
     )
 
 

@@ -375,7 +375,7 @@ def simulate(
             ]
         )
         Y, st, Fo = integrate_coupled(
-            theta0, y0, theta_out, P, table, atol, sol.rtol, 1e-4, sol.max_steps
+            theta0, y0, theta_out, P, table, atol, sol.rtol, 1e-4, sol.max_steps, sol.dense_output
         )
         status = int(st[5])
         if status != 0:

@@ -852,7 +852,68 @@ def _rodas_solve(Jm, c, S, piv, bvec, r):
 
 
 @njit(cache=True)
-def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps):
+def _pchip_slopes(x, v, d):
+    """Shape-preserving (Fritsch-Butland) node slopes of data ``v`` on increasing ``x``
+    into ``d``: zero at local extrema, a weighted harmonic mean of the neighbouring
+    secants elsewhere, so a cubic Hermite interpolant cannot overshoot a force spike."""
+    m = x.shape[0]
+    if m < 2:
+        d[:m] = 0.0
+        return
+    for i in range(1, m - 1):
+        h0 = x[i] - x[i - 1]
+        h1 = x[i + 1] - x[i]
+        s0 = (v[i] - v[i - 1]) / h0
+        s1 = (v[i + 1] - v[i]) / h1
+        if s0 * s1 <= 0.0:
+            d[i] = 0.0
+        else:
+            w0 = 2.0 * h1 + h0
+            w1 = h1 + 2.0 * h0
+            d[i] = (w0 + w1) / (w0 / s0 + w1 / s1)
+    d[0] = (v[1] - v[0]) / (x[1] - x[0])
+    d[m - 1] = (v[m - 1] - v[m - 2]) / (x[m - 1] - x[m - 2])
+
+
+@njit(cache=True)
+def _hermite(t, h, y0, y1, d0, d1):
+    """Cubic Hermite on [0, h] at t from values y0, y1 and slopes d0, d1."""
+    s = t / h
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        (2.0 * s3 - 3.0 * s2 + 1.0) * y0
+        + (s3 - 2.0 * s2 + s) * h * d0
+        + (-2.0 * s3 + 3.0 * s2) * y1
+        + (s3 - s2) * h * d1
+    )
+
+
+@njit(cache=True)
+def _dense_outputs(TB, YB, DB, FB, nb, theta_out, Y, Fo):
+    """Outputs between the accepted step ends of a dense run: the state by cubic Hermite
+    on its values and derivatives (order 3, the method's), the journal force by a
+    shape-preserving cubic through its step-end values (no overshoot at an impact)."""
+    n = YB.shape[1]
+    dfx = np.empty(nb)
+    dfy = np.empty(nb)
+    _pchip_slopes(TB[:nb], FB[:nb, 0], dfx)
+    _pchip_slopes(TB[:nb], FB[:nb, 1], dfy)
+    i = 0
+    for k in range(theta_out.shape[0]):
+        th = theta_out[k]
+        while i < nb - 2 and TB[i + 1] < th:
+            i += 1
+        h = TB[i + 1] - TB[i]
+        t = min(max(th - TB[i], 0.0), h)
+        for c in range(n):
+            Y[k, c] = _hermite(t, h, YB[i, c], YB[i + 1, c], DB[i, c], DB[i + 1, c])
+        Fo[k, 0] = _hermite(t, h, FB[i, 0], FB[i + 1, 0], dfx[i], dfx[i + 1])
+        Fo[k, 1] = _hermite(t, h, FB[i, 1], FB[i + 1, 1], dfy[i], dfy[i + 1])
+
+
+@njit(cache=True)
+def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps, dense=False):
     """RODAS3 integration of the coupled model in crank angle.
 
     Rosenbrock method RODAS3 (Sandu et al. 1997), stiffly accurate, order 3 with an
@@ -861,9 +922,14 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
     (:func:`_film_linearization`), the Jacobian of the rest by the chain rule
     (:func:`_coupled_jac`) with the theta column differenced, two new right-hand sides,
     and a 3 x 3 factorization (:func:`_rodas_matrix`); the theta-only terms
-    (:func:`theta_context`) once per distinct theta. Every output angle is a step end
-    (no interpolation: an interpolated journal velocity is off the slow manifold and the
-    stiff film turns its error into force spikes).
+    (:func:`theta_context`) once per distinct theta. By default every output angle is a
+    step end: the state is not interpolated and the force is evaluated on it (an
+    interpolated journal velocity is off the slow manifold, and the stiff film would turn
+    its error into force spikes). With ``dense`` the steps follow the error control alone
+    and the outputs are interpolated between step ends (:func:`_dense_outputs`): the state
+    by cubic Hermite, the force not from the interpolated state but through its own
+    step-end values (shape-preserving cubic), so no film evaluation sees an off-manifold
+    velocity; on a 0.5 deg output grid this takes a third of the steps.
 
     Parameters
     ----------
@@ -883,6 +949,8 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
         Initial step [rad].
     max_steps : int
         Step limit.
+    dense : bool
+        Interpolate the outputs instead of stepping to each.
 
     Returns
     -------
@@ -923,10 +991,17 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
     stats = np.zeros(6)
     stats[2] = 1e300
     stats[3] = 1e300
+    # dense output: accepted step ends from the last one before theta_out[0] on
+    cap = 4096 if dense else 2
+    TB = np.empty(cap)
+    YB = np.empty((cap, n))
+    DB = np.empty((cap, n))
+    FB = np.empty((cap, 2))
+    nb = 0
     th = theta0
     h = h0
     k_out = 0
-    while k_out < nout and theta_out[k_out] <= th:
+    while not dense and k_out < nout and theta_out[k_out] <= th:
         Y[k_out, :] = y
         fo_k = k_out
         k_out += 1
@@ -956,12 +1031,33 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
         inv = 1.0 / y[0]
         for i in range(n):
             f0[i] *= inv
+        if dense:
+            if th < theta_out[0]:
+                nb = 0  # keep only the last step end before the output window
+            if nb >= cap - 1:  # keep a slot for the final step end
+                cap *= 2
+                TB2 = np.empty(cap)
+                YB2 = np.empty((cap, n))
+                DB2 = np.empty((cap, n))
+                FB2 = np.empty((cap, 2))
+                TB2[:nb] = TB[:nb]
+                YB2[:nb] = YB[:nb]
+                DB2[:nb] = DB[:nb]
+                FB2[:nb] = FB[:nb]
+                TB, YB, DB, FB = TB2, YB2, DB2, FB2
+            cx, cy = contact_force(y[1], y[2], y[3], y[4], P)
+            TB[nb] = th
+            YB[nb, :] = y
+            DB[nb, :] = f0
+            FB[nb, 0] = lin[0] + cx
+            FB[nb, 1] = lin[1] + cy
+            nb += 1
         if nacc + nrej >= max_steps:
             stats[5] = 1.0
             break
         # Jacobians d f / d y and d f / d theta (analytic, film linearized)
         _coupled_jac(ctx0, dctx0, y, P, lin, f0, Jm, fth)
-        target = theta_out[k_out]
+        target = theta_out[nout - 1] if dense else theta_out[k_out]
         while True:
             hs = h
             clipped = False
@@ -1038,9 +1134,12 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
                     stats[4] = th
                 if clipped:
                     hn = max(hn, h)
-                    Y[k_out, :] = y
-                    fo_k = k_out
-                    k_out += 1
+                    if dense:
+                        k_out = nout
+                    else:
+                        Y[k_out, :] = y
+                        fo_k = k_out
+                        k_out += 1
                 h = hn
                 break
             else:
@@ -1055,13 +1154,24 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
                     break
         if stats[5] != 0.0:
             break
-    if fo_k >= 0:
+    if fo_k >= 0 or (dense and stats[5] == 0.0):
         ctx0 = ctxh if thh == th else theta_context(th, P, table, cs, True)
         xb, vxb, vsx, vsy = _journal_kin(ctx0, y, P)
         gx, gy = film_asperity(y[1], y[2], vsx, vsy, P)
         cx, cy = contact_force(y[1], y[2], y[3], y[4], P)
-        Fo[fo_k, 0] = gx + cx
-        Fo[fo_k, 1] = gy + cy
+        if dense:
+            _accel_ctx(ctx0, y, xb, vxb, gx, gy, P, f1)
+            TB[nb] = th
+            YB[nb, :] = y
+            for i in range(n):
+                DB[nb, i] = f1[i] / y[0]
+            FB[nb, 0] = gx + cx
+            FB[nb, 1] = gy + cy
+            nb += 1
+            _dense_outputs(TB, YB, DB, FB, nb, theta_out, Y, Fo)
+        else:
+            Fo[fo_k, 0] = gx + cx
+            Fo[fo_k, 1] = gy + cy
     stats[0] = nacc
     stats[1] = nrej
     return Y, stats, Fo

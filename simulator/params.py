@@ -436,6 +436,12 @@ class SolverParams:
         default: hmin converges to 0.1 % of the 0.125 deg solution).
     max_steps : int
         Step limit per cycle before the integrator gives up with an error.
+    dense_output : bool
+        Coupled model: interpolate the outputs between the adaptive steps (state by cubic
+        Hermite, force through its step-end values) instead of stepping to every output
+        angle (:func:`simulator.dynamics.integrate_coupled`). Fewer steps where the
+        output grid is finer than the error control needs; the environment's full
+        fidelity uses it.
     """
 
     rtol: float = 1e-6
@@ -444,6 +450,7 @@ class SolverParams:
     points_per_cycle: int = 1440
     mobility_points: int = 360
     max_steps: int = 2_000_000
+    dense_output: bool = False
 
     def __post_init__(self):
         check_range("rtol", self.rtol, 1e-12, 1e-2)
@@ -456,6 +463,9 @@ class SolverParams:
         object.__setattr__(self, "warmup_cycles", int(self.warmup_cycles))
         object.__setattr__(self, "points_per_cycle", int(self.points_per_cycle))
         object.__setattr__(self, "max_steps", int(self.max_steps))
+        if self.dense_output not in (True, False):
+            raise ValueError(f"dense_output={self.dense_output!r}: must be True or False")
+        object.__setattr__(self, "dense_output", bool(self.dense_output))
 
 
 @dataclass(frozen=True)

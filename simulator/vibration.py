@@ -626,6 +626,29 @@ def _smooth_forces(th_s, dth, fx, fy, gas, comb, shift, out):
             out[2 + c, s] = g[c, i] + w * (g[c, i + 1] - g[c, i])
 
 
+@njit(cache=True)
+def _masker_bin(spec, hb, gas_gain, k):
+    """Masker part (gas paths, slap, valves) of the block response at bin k."""
+    g = 0j
+    for p in range(2, 6):
+        g += hb[p, k] * spec[p, k]
+    return g * gas_gain + hb[6, k] * spec[6, k] + hb[7, k] * spec[7, k]
+
+
+@njit(cache=True)
+def _filter_paths(spec, hb, bearing_gain, gas_gain, out):
+    """Block response spectrum ``out`` = bearing paths x gain + maskers, from the path
+    spectra ``spec`` (8, K) and accelerances ``hb`` (8, K); returns the sum over bins of
+    the maskers' |X|^2 (one pass, for the noise level)."""
+    pw = 0.0
+    for k in range(spec.shape[1]):
+        xb = (hb[0, k] * spec[0, k] + hb[1, k] * spec[1, k]) * bearing_gain
+        xm = _masker_bin(spec, hb, gas_gain, k)
+        out[k] = xb + xm
+        pw += xm.real * xm.real + xm.imag * xm.imag
+    return pw
+
+
 def _half_sine_train(times, amps, duration, fs, m):
     """Sum of half-sine pulses starting at ``times`` [s], on an ``m``-sample circular grid."""
     n_p = int(math.ceil(duration * fs)) + 1
@@ -781,18 +804,22 @@ def synthesize(
     # ---- structure: FFT-domain filtering ----
     spec = sfft.rfft(forces, axis=1)
     hb = structure.frf_bins(m, fs, antialias_hz=m_p.antialias_fraction * fs)
-    xb = (hb[0] * spec[0] + hb[1] * spec[1]) * m_p.bearing_gain
-    xg = np.einsum("pk,pk->k", hb[2 : 2 + N_CYL], spec[2 : 2 + N_CYL]) * m_p.gas_gain
-    xm = xg + hb[6] * spec[6] + hb[7] * spec[7]
-    pw = xm.real**2 + xm.imag**2
-    power = 2.0 * pw.sum() - pw[0] - (pw[-1] if m % 2 == 0 else 0.0)
-    rms_maskers = math.sqrt(max(power, 0.0)) / m
-    noise_rms = rms_maskers * 10.0 ** (-m_p.snr_db / 20.0)
-    x = sfft.irfft(xb + xm, m)
-    x += noise_rms * rng.standard_normal(m)
     comps = None
     if return_components:
+        xb = (hb[0] * spec[0] + hb[1] * spec[1]) * m_p.bearing_gain
+        xg = np.einsum("pk,pk->k", hb[2 : 2 + N_CYL], spec[2 : 2 + N_CYL]) * m_p.gas_gain
+        xm = xg + hb[6] * spec[6] + hb[7] * spec[7]
         comps = {"bearing": sfft.irfft(xb, m), "maskers": sfft.irfft(xm, m)}
+    xs = np.empty(spec.shape[1], dtype=np.complex128)
+    pw_sum = _filter_paths(spec, hb, m_p.bearing_gain, m_p.gas_gain, xs)
+    # masker power by Parseval over the one-sided spectrum (DC and Nyquist once)
+    pw0 = abs(_masker_bin(spec, hb, m_p.gas_gain, 0)) ** 2
+    pwn = abs(_masker_bin(spec, hb, m_p.gas_gain, spec.shape[1] - 1)) ** 2 if m % 2 == 0 else 0.0
+    power = 2.0 * pw_sum - pw0 - pwn
+    rms_maskers = math.sqrt(max(power, 0.0)) / m
+    noise_rms = rms_maskers * 10.0 ** (-m_p.snr_db / 20.0)
+    x = sfft.irfft(xs, m)
+    x += noise_rms * rng.standard_normal(m)
     return VibrationSignal(
         t=t_s,
         x=x,

@@ -334,3 +334,53 @@ def test_mobility_near_contact_with_the_finite_film():
     rc = simulate(op, base)
     rm = simulate(op, base.with_(options__dynamics="mobility"))
     assert rm.hmin_um == pytest.approx(rc.hmin_um, rel=0.02)
+
+
+def test_dense_output_matches_stepping_to_every_output():
+    """Dense output (steps by error control only, outputs interpolated: state by cubic
+    Hermite, force through its step-end values) against stepping to each 0.5 deg output,
+    at rtol 1e-6 and 3000 rpm / 110 N m / 400 um (the journal near the sleeve, an impact
+    after TDC): the interpolation error must sit far below the integration tolerance.
+    Force within 1e-4 of its peak, h_min and the mixed wear rate within 1e-4 (measured
+    8.5e-6, 8e-6, 4e-7)."""
+    from simulator.wear import mixed_wear_rate
+
+    op = OperatingPoint(3000, 110)
+    step = simulate(op, default_preset(bearing__clearance=400e-6))
+    dense = simulate(op, default_preset(bearing__clearance=400e-6, solver__dense_output=True))
+    assert np.max(np.abs(dense.force - step.force)) < 1e-4 * step.force.max()
+    assert dense.hmin_um == pytest.approx(step.hmin_um, rel=1e-4)
+    assert mixed_wear_rate(dense) == pytest.approx(mixed_wear_rate(step), rel=1e-4)
+    with pytest.raises(ValueError, match="dense_output"):
+        default_preset(solver__dense_output="yes")
+
+
+def test_warm_start_with_a_lead_settles_before_the_cycle():
+    """simulate(lead_deg=180) from the state 180 deg before the end of a cycle at another
+    set-point (1500 rpm / 50 N m -> 3000 rpm / 110 N m, 470 um: the largest step the env
+    can take) against a cold start with 3 warm-up cycles at rtol 1e-6: the settling after
+    the set-point change (about 60 deg) is over before the reported cycle. Settings of the
+    environment's full fidelity (rtol 3e-4, dense output). Wear rate within 3 % and h_min
+    within 0.5 % (measured +1.3 %, -0.1 %), speed and brake torque at their set-points
+    (1 % and 2 %, item 2 of the core issue); bad leads are refused."""
+    from simulator.wear import mixed_wear_rate
+
+    base = default_preset(bearing__clearance=470e-6)
+    ref = simulate(OperatingPoint(3000, 110), base.with_(solver__warmup_cycles=3))
+    env = base.with_(solver__rtol=3e-4, solver__dense_output=True)
+    prev = simulate(OperatingPoint(1500, 50), env)
+    r = simulate(
+        OperatingPoint(3000, 110),
+        env.with_(solver__warmup_cycles=0),
+        initial_state=prev.state_at(540.0),
+        lead_deg=180.0,
+    )
+    assert mixed_wear_rate(r) == pytest.approx(mixed_wear_rate(ref), rel=0.03)
+    assert r.hmin_um == pytest.approx(ref.hmin_um, rel=5e-3)
+    assert r.mean_speed_rpm == pytest.approx(3000, rel=0.01)
+    assert r.mean_brake_torque == pytest.approx(110, rel=0.02)
+    for bad in (-2.0, 720.0, 181.0):
+        with pytest.raises(ValueError, match="lead_deg"):
+            simulate(OperatingPoint(3000, 110), env, lead_deg=bad)
+    with pytest.raises(ValueError, match="not an output sample"):
+        r.state_at(540.1)
