@@ -116,8 +116,9 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
             row = table[i0 + b0, i1 + b1, i2 + b2, i3 + b3]
             for k in range(n_rough, K):
                 out[n, k - n_rough] += w * row[k]
-        # log wear rate: cubic in log speed and log clearance (it is curved along both:
-        # multilinear was 1-3 % low between nodes), linear in load, viscosity, log sigma
+        # log wear rate: tensor cubic in log speed, load, log clearance and viscosity (it
+        # is curved along each and across them: multilinear was 1-3 % low between nodes),
+        # linear in log sigma
         s0 = _cubic_weights(la0, math.log(q[n, 0]), ws)
         s1 = _cubic_weights(a1, q[n, 1], wl)
         s2 = _cubic_weights(a2, q[n, 2], wc)

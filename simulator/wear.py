@@ -102,6 +102,16 @@ def _f52(lam, log_table):
 
 
 @njit(cache=True)
+def _contact_half_angle(c, e, sigma):
+    """Half-width [rad] of the shell arc where h = c - e cos(psi) < GT_LAMBDA_MAX sigma
+    (the whole shell, pi, when even the thickest film is inside the cut-off)."""
+    cosd = (c - GT_LAMBDA_MAX * sigma) / e
+    if cosd < -1.0:
+        cosd = -1.0
+    return math.acos(cosd)
+
+
+@njit(cache=True)
 def asperity_force(ex, ey, c, R, L, sigma, pscale, log_table, glx, glw):
     """Greenwood-Tripp asperity force on the journal of a round bore [N].
 
@@ -123,10 +133,7 @@ def asperity_force(ex, ey, c, R, L, sigma, pscale, log_table, glx, glw):
     hmin = c - e
     if hmin >= GT_LAMBDA_MAX * sigma or e == 0.0:
         return 0.0, 0.0
-    cosd = (c - GT_LAMBDA_MAX * sigma) / e
-    if cosd < -1.0:
-        cosd = -1.0
-    half = math.acos(cosd)
+    half = _contact_half_angle(c, e, sigma)
     s = 0.0
     for k in range(glx.shape[0]):
         psi = half * glx[k]
@@ -323,10 +330,7 @@ def asperity_load(e, c, R, L, sigma, pscale, log_table, glx, glw):
         return 0.0
     if e <= 0.0:
         return pscale * R * L * 2.0 * math.pi * _f52(c / sigma, log_table)
-    cosd = (c - GT_LAMBDA_MAX * sigma) / e
-    if cosd < -1.0:
-        cosd = -1.0
-    half = math.acos(cosd)
+    half = _contact_half_angle(c, e, sigma)
     s = 0.0
     for k in range(glx.shape[0]):
         s += glw[k] * _f52((c - e * math.cos(half * glx[k])) / sigma, log_table)
