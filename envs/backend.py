@@ -229,9 +229,10 @@ SE_PROFILE_POINTS = 128
 
 #: Lead of the full fidelity's warm start [deg]: each step integrates from 180 deg before
 #: its cycle, from the previous step's state there. Against a cold start with 3 warm-up
-#: cycles at rtol 1e-6, after set-point changes between 1500/50 and 3000/110 (100-470 um):
-#: wear rate within 0.7 %, bearing force within 1.3 % of its peak (6.5 % at 2000 rpm /
-#: 50 N m / 470 um, where the 2-cycle warm start gave 8 %), as close as a full warm-up cycle.
+#: cycles at rtol 1e-6, after set-point changes between 1500/50 and 3000/110 (100-470 um,
+#: measured with stepping to every output at rtol 1e-3): wear rate within 0.7 %, bearing
+#: force within 1.3 % of its peak (6.5 % at 2000 rpm / 50 N m / 470 um, where a warm-up
+#: cycle gave 8 %), as close as a full warm-up cycle.
 WARM_LEAD_DEG = 180.0
 
 

@@ -146,6 +146,7 @@ def envelope_features(
     *,
     window_deg: tuple = CYLINDER_WINDOW_DEG,
     return_profile: bool = False,
+    spectrum=None,
 ):
     """Vibration features of one record, keyed by :data:`FEATURE_NAMES`.
 
@@ -191,6 +192,9 @@ def envelope_features(
         Window relative to each firing TDC [deg]; width at most 720.
     return_profile : bool
         Also return the cycle-averaged angle-domain SE the window peaks are read from.
+    spectrum : array_like, shape (n // 2 + 1,), optional
+        ``rfft(x)`` when the caller has it (:attr:`VibrationSignal.spectrum`); computed
+        otherwise.
 
     Returns
     -------
@@ -237,7 +241,12 @@ def envelope_features(
     }
 
     # ---- band RMS ----
-    spec = sfft.rfft(x)
+    if spectrum is None:
+        spec = sfft.rfft(x)
+    else:
+        spec = np.asarray(spectrum)
+        if spec.shape != (n // 2 + 1,):
+            raise ValueError(f"spectrum must have shape ({n // 2 + 1},), got {spec.shape}")
     out["band_rms"] = _band_rms_from_spectrum(spec, n, fs, band)
     for a, b in FIXED_BANDS_HZ:
         out[f"band_rms_{int(a)}_{int(b)}"] = (

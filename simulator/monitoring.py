@@ -470,6 +470,7 @@ def observe(
         float(result.op.speed_rpm),
         float(result.op.load_nm),
         return_profile=True,
+        spectrum=sig.spectrum,
     )
     extra = ((sig,) if return_signal else ()) + ((prof,) if return_profile else ())
     return (feats, *extra) if extra else feats

@@ -572,6 +572,8 @@ class VibrationSignal:
     components : dict or None
         With ``return_components=True``: noise-free ``"bearing"`` and
         ``"maskers"`` parts of ``x`` [m/s^2].
+    spectrum : ndarray or None
+        ``rfft(x)``, which the synthesis builds anyway (the analysis reuses it).
     """
 
     t: np.ndarray
@@ -581,6 +583,7 @@ class VibrationSignal:
     n_cycles: int
     noise_rms: float
     components: dict | None = None
+    spectrum: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- synthesis
@@ -818,8 +821,31 @@ def synthesize(
     power = 2.0 * pw_sum - pw0 - pwn
     rms_maskers = math.sqrt(max(power, 0.0)) / m
     noise_rms = rms_maskers * 10.0 ** (-m_p.snr_db / 20.0)
+    # white Gaussian measurement noise, drawn in the frequency domain: the rfft of m iid
+    # N(0, s^2) samples has independent bins, DC (and Nyquist for even m) real with
+    # variance m s^2, the others complex with m s^2 / 2 per part; the same m draws, so the
+    # record x = irfft(.) has exactly that noise, and its spectrum is known without an FFT
+    z = rng.standard_normal(m)
+    kk = xs.shape[0]
+    noise = np.empty(kk, dtype=np.complex128)
+    noise[0] = z[0] * math.sqrt(m)
+    if m % 2 == 0:
+        noise[kk - 1] = z[1] * math.sqrt(m)
+        inner = slice(1, kk - 1)
+        pairs = z[2:].reshape(-1, 2)
+    else:
+        inner = slice(1, kk)
+        pairs = z[1:].reshape(-1, 2)
+    noise[inner].real = pairs[:, 0]
+    noise[inner].imag = pairs[:, 1]
+    noise[inner] *= math.sqrt(m / 2.0)
+    xs += noise_rms * noise
+    # the spectrum of a real record: DC and Nyquist bins real (irfft ignores their
+    # imaginary parts, so drop them and spectrum stays rfft(x))
+    xs[0] = xs[0].real
+    if m % 2 == 0:
+        xs[kk - 1] = xs[kk - 1].real
     x = sfft.irfft(xs, m)
-    x += noise_rms * rng.standard_normal(m)
     return VibrationSignal(
         t=t_s,
         x=x,
@@ -828,6 +854,7 @@ def synthesize(
         n_cycles=nc,
         noise_rms=noise_rms,
         components=comps,
+        spectrum=xs,
     )
 
 

@@ -140,6 +140,27 @@ def test_noise_level_follows_snr_definition(inputs):
     assert np.max(np.abs(off.components["bearing"])) == 0.0
 
 
+def test_noise_drawn_in_frequency_domain_is_white_gaussian(inputs):
+    """The measurement noise is drawn bin by bin (DC and Nyquist real with variance m s^2,
+    other bins complex with m s^2 / 2 per part): its time samples must be white Gaussian
+    N(0, s^2). Over the 32768-sample residual: std within 2 % (estimator std 0.4 %), mean
+    within 4 s / sqrt(m), kurtosis 3 within 0.1 (std of the estimator sqrt(24 / m) =
+    0.027), lag-1 autocorrelation within 4 / sqrt(m) of 0; and the signal's ``spectrum``
+    is rfft(x) to rounding."""
+    sig = V.synthesize(
+        inputs, V.Structure.nominal(), np.random.default_rng(11), return_components=True
+    )
+    r = sig.x - sig.components["bearing"] - sig.components["maskers"]
+    m, s = r.size, sig.noise_rms
+    assert np.std(r) == pytest.approx(s, rel=0.02)
+    assert abs(r.mean()) < 4 * s / math.sqrt(m)
+    d = r - r.mean()
+    assert np.mean(d**4) / np.mean(d**2) ** 2 == pytest.approx(3.0, abs=0.1)
+    assert abs(np.mean(d[1:] * d[:-1]) / np.mean(d**2)) < 4 / math.sqrt(m)
+    spec = sfft.rfft(sig.x)
+    assert np.max(np.abs(sig.spectrum - spec)) < 1e-12 * np.max(np.abs(spec))
+
+
 def test_sharper_bearing_force_raises_knock_ratio():
     # End to end at 3000 rpm in a fixed band: the stand-in force pulse at 4x clearance
     # (4x narrower and higher) must give a clearly larger knock_ratio than at normal clearance,
