@@ -19,14 +19,14 @@ function as the single env, so the two agree bit for bit): multilinear for the r
 for the wear rate, 4-point Lagrange cubics in log speed, load, log clearance and
 viscosity, linear in log roughness, on ``log(rate + RATE_EPS)`` (``envs._interp``; the
 offset keeps nodes below the asperity cut-off, whose rate is exactly zero, from pulling
-their neighbours down). Against the full simulator at 240 random off-node points, the
+their neighbours down). Against the full simulator at 320 random off-node points, the
 default grid's wear rate is within 5 % of it (or of the failure-rate floor, 0.9 mm^3/h,
-below it) at all but one (12 %, 1.2 mm^3/h, at 115 um / 1670 rpm: the small-clearance,
-low-speed corner is the hardest), median ratio 0.998-1.0005; multilinear in log rate was
-0.94-1.11 with a 5 % low bias (``tests/envs/test_surrogate_accuracy.py``). The cache file
-lives in the user cache directory (``BIGEND_CACHE_DIR`` overrides it), is keyed by the
-grid, the physics settings, the base parameters, the package version and the simulator's
-code (:func:`simulator.io.code_digest`), and is written atomically.
+below it) everywhere, at most 3.3 %, median ratio 0.997-1.000; multilinear in log rate was
+0.94-1.11 with a 5 % low bias (``tests/envs/test_surrogate_accuracy.py``). The default
+grid (9 x 7 x 17 x 4 nodes, x 9 roughness) takes about 5 minutes to build on two cores.
+The cache file lives in the user cache directory (``BIGEND_CACHE_DIR`` overrides it), is
+keyed by the grid, the physics settings, the base parameters, the package version and the
+simulator's code (:func:`simulator.io.code_digest`), and is written atomically.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ class SurrogateGrid:
     """Axes of the response table (SI units: rpm, N m, m, Pa s, m)."""
 
     speed_rpm: tuple = (1500.0, 1625.0, 1750.0, 1875.0, 2000.0, 2125.0, 2250.0, 2625.0, 3000.0)
-    load_nm: tuple = (50.0, 65.0, 80.0, 95.0, 110.0)
+    load_nm: tuple = (50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0)
     clearance: tuple = tuple(float(v) for v in np.geomspace(85e-6, 470e-6, 17))
     viscosity: tuple = (0.008, 0.0103, 0.0127, 0.015)
     # the roughness axis costs no simulation (the wear law is re-evaluated on each node's

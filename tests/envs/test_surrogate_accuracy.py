@@ -23,17 +23,15 @@ R_FLOOR = math.pi * 0.048 * 0.020 * 3 * 100e-6 / (1000 * 3600.0)  # [m^3/s]
 @pytest.mark.slow
 def test_surrogate_wear_rate_between_nodes_within_5_percent():
     """80 random points over the whole domain (uniform speed, load and viscosity;
-    log-uniform clearance 100-450 um and roughness 0.25-0.45 um; two samples, neither
-    used to design the grid or the interpolation), none on a node: the default table's
+    log-uniform clearance 100-450 um and roughness 0.25-0.45 um; two samples drawn after
+    the grid and the interpolation were fixed), none on a node: the default table's
     interpolated wear rate against the full simulator's (the table's own pipeline: cold
-    start, rtol 1e-5, arc quadrature), the error judged against max(rate, floor).
-    Within 5 % at 79 of 80 (measured; the exception, 12 %, is 115 um / 1671 rpm / 104 N m /
-    8.3 mPa s / 0.27 um, where load and viscosity interact and every single axis is
-    within 3 %: it is asserted as such, at most 1 of 80 beyond 5 % and none beyond 15 %),
-    and no bias: median ratio within 1 % of 1 (measured 1.000 and 0.997)."""
+    start, rtol 1e-5, arc quadrature), the error judged against max(rate, floor): within
+    5 % everywhere (measured at most 3.0 %; 3.3 % over 320 points), and no bias: median
+    ratio within 1 % of 1 (measured 0.998 and 0.999)."""
     tab = ResponseTable.load_or_build(GRIDS["default"], EnvPhysics(), progress=False)
     errors, ratios = [], []
-    for seed in (5, 13):
+    for seed in (21, 42):
         rng = np.random.default_rng(seed)
         for _ in range(40):
             s, q = rng.uniform(1500, 3000), rng.uniform(50, 110)
@@ -51,8 +49,6 @@ def test_surrogate_wear_rate_between_nodes_within_5_percent():
             errors.append(abs(sur - full) / max(full, R_FLOOR))
             if full > R_FLOOR:
                 ratios.append(sur / full)
-    errors = np.array(errors)
-    assert (errors > 0.05).sum() <= 1, np.sort(errors)[-3:]
-    assert errors.max() < 0.15
+    assert max(errors) < 0.05, np.sort(errors)[-3:]
     assert len(ratios) >= 50  # most of the domain wears faster than the floor
     assert abs(float(np.median(ratios)) - 1.0) < 0.01
