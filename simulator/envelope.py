@@ -90,17 +90,16 @@ def _band_bins(n: int, fs: float, band: tuple[float, float]) -> tuple[int, int]:
 
 def _se_from_spectrum(spec: np.ndarray, n: int, k_lo: int, k_hi: int) -> np.ndarray:
     """Squared envelope (length n) from the rfft ``spec`` of a length-n signal."""
-    z_spec = np.zeros(n, dtype=complex)
-    z_spec[: k_hi - k_lo] = spec[k_lo:k_hi]
+    # the band shifted to baseband; ifft zero-pads it to n
+    z_spec = 2.0 * np.asarray(spec[k_lo:k_hi], dtype=complex)
     # Bins strictly inside (0, n/2) carry half the power of a real sinusoid: the
     # factor 2 makes |z| the Hilbert envelope. DC and Nyquist bins are real and
     # must not be doubled.
-    z_spec[: k_hi - k_lo] *= 2.0
     if k_lo == 0:
         z_spec[0] *= 0.5
     if n % 2 == 0 and k_hi == n // 2 + 1:
         z_spec[k_hi - k_lo - 1] *= 0.5
-    z = sfft.ifft(z_spec)
+    z = sfft.ifft(z_spec, n)
     return z.real * z.real + z.imag * z.imag
 
 

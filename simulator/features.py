@@ -26,6 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.fft as sfft
+from numba import njit
 
 from simulator._validation import check_range
 from simulator.envelope import (
@@ -120,16 +121,37 @@ def _window_masks(spc: int, tdc_deg: tuple, window: tuple) -> np.ndarray:
     return masks
 
 
+@njit(cache=True)
+def _stats(x):
+    """Mean, central moments 2-4, max |x|, mean |x| and mean sqrt|x| in two passes."""
+    n = x.shape[0]
+    s = 0.0
+    for i in range(n):
+        s += x[i]
+    mu = s / n
+    m2 = 0.0
+    m3 = 0.0
+    m4 = 0.0
+    pk = 0.0
+    sa = 0.0
+    sq = 0.0
+    for i in range(n):
+        d = x[i] - mu
+        d2 = d * d
+        m2 += d2
+        m3 += d2 * d
+        m4 += d2 * d2
+        a = abs(x[i])
+        if a > pk:
+            pk = a
+        sa += a
+        sq += math.sqrt(a)
+    return mu, m2 / n, m3 / n, m4 / n, pk, sa / n, sq / n
+
+
 def _moments(x: np.ndarray) -> tuple[float, float, float, float]:
     """Mean, variance, third and fourth central moments."""
-    mu = float(x.mean())
-    d = x - mu
-    d2 = d * d
-    m2 = float(d2.mean())  # before d2 is overwritten below
-    # plain ufunc reductions, not np.dot: a multi-threaded BLAS dot on a busy machine is
-    # slower and far more variable than this
-    m3 = float(np.multiply(d2, d, out=d).mean())
-    m4 = float(np.multiply(d2, d2, out=d2).mean())
+    mu, m2, m3, m4, _, _, _ = _stats(np.ascontiguousarray(x, dtype=np.float64))
     return mu, m2, m3, m4
 
 
@@ -223,12 +245,8 @@ def envelope_features(
     n = x.size
 
     # ---- raw statistics ----
-    mu, m2, m3, m4 = _moments(x)
-    ax = np.abs(x)
+    mu, m2, m3, m4, peak, mean_abs, mean_sqrt = _stats(np.ascontiguousarray(x))
     rms = math.sqrt(m2 + mu * mu)
-    peak = float(ax.max())
-    mean_abs = float(ax.mean())
-    mean_sqrt = float(np.sqrt(ax).mean())
     out: dict[str, float] = {
         "rms": rms,
         "peak": peak,

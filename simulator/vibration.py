@@ -588,6 +588,27 @@ class VibrationSignal:
 
 # --------------------------------------------------------------------------- synthesis
 @njit(cache=True)
+def _angle_at_samples(t_g, dth, fs, m):
+    """Crank angle at the sample times ``k / fs`` (k < m), linear between the angle grid
+    ``j dth`` and its increasing times ``t_g`` (held beyond the last): ``np.interp`` in
+    one forward pass."""
+    out = np.empty(m)
+    last = t_g.shape[0] - 1
+    j = 0
+    for k in range(m):
+        t = k / fs
+        while j < last - 1 and t_g[j + 1] < t:
+            j += 1
+        if t >= t_g[last]:
+            out[k] = last * dth
+        elif t <= t_g[0]:
+            out[k] = 0.0
+        else:
+            out[k] = (j + (t - t_g[j]) / (t_g[j + 1] - t_g[j])) * dth
+    return out
+
+
+@njit(cache=True)
 def _smooth_forces(th_s, dth, fx, fy, gas, comb, shift, out):
     """Bearing and gas forces at the record's samples (rows 0-5 of ``out``).
 
@@ -748,7 +769,7 @@ def synthesize(
     m = sfft.next_fast_len(int(round(t_nominal * fs)), real=True)
     t_g *= m / (t_g[-1] * fs)
     t_s = np.arange(m) / fs
-    th_s = np.interp(t_s, t_g, th_g)
+    th_s = _angle_at_samples(t_g, dth, fs, m)
     om_mean = CYCLE_RAD * nc / (m / fs)  # record-mean crank speed [rad/s]
 
     # ---- smooth forces on the record's crank-angle grid, then on the samples ----
