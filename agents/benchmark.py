@@ -82,7 +82,10 @@ def bench_simulator(quick=False) -> dict:
         p = base.with_(options__dynamics=dyn)
         ncyc = p.solver.warmup_cycles + 1
         simulate(op, p)  # JIT warm-up
-        dt = _median_time(lambda p=p, dyn=dyn: results.__setitem__(dyn, simulate(op, p)), reps)
+        # a mobility run takes ~5 ms: many more repeats, so that a burst of load on a
+        # shared machine cannot move the median
+        n_rep = reps * 5 if dyn == "mobility" else reps
+        dt = _median_time(lambda p=p, dyn=dyn: results.__setitem__(dyn, simulate(op, p)), n_rep)
         out["cycle_ms"][dyn] = 1e3 * dt / ncyc
         out["hmin_um"][dyn] = results[dyn].hmin_um
         out.setdefault("cycles_per_run", {})[dyn] = ncyc
