@@ -627,11 +627,19 @@ def _smooth_forces(th_s, dth, fx, fy, gas, comb, shift, out):
     # scaled by its own factor
     g = np.empty((ng, total + 1))
     for c in range(ng):
+        sh = shift[c] % total
+        sn = sh % n
         for j in range(nc):
             f = comb[j, c]
+            base = j * n + sh  # record index of this cylinder-cycle's first point
             for k in range(n):
-                idx = (j * n + k + shift[c]) % total
-                g[c, idx] = gas[c, idx % n] * f
+                idx = base + k
+                if idx >= total:
+                    idx -= total
+                kk = k + sn  # = idx mod n
+                if kk >= n:
+                    kk -= n
+                g[c, idx] = gas[c, kk] * f
         g[c, total] = g[c, 0]
     base = 0  # start of the cycle holding grid point i (i is non-decreasing in s)
     for s in range(th_s.shape[0]):
