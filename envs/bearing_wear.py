@@ -452,7 +452,7 @@ BearingWearEnv.__doc__ += (
     ``"full"`` runs, every step, the coupled simulation at the unit's clearance (rtol 3e-4,
     dense output, warm-started 180 deg before the cycle from the previous step's state),
     the mixed wear law (:func:`simulator.wear.mixed_wear_rate`) and a fresh 16-cycle
-    vibration window: 95-105 steps/s at a held set-point and about 70 with a new set-point
+    vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
     built (wear rate within 5 % of the full simulator off the nodes, features drawn from
     each node's run-to-run spread): about 30,000 steps/s, and about 300,000 summed over a
