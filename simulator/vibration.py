@@ -836,14 +836,12 @@ def synthesize(
     # ---- structure: FFT-domain filtering ----
     spec = sfft.rfft(forces, axis=1)
     hb = structure.frf_bins(m, fs, antialias_hz=m_p.antialias_fraction * fs)
+    xs = np.empty(spec.shape[1], dtype=np.complex128)
+    pw_sum = _filter_paths(spec, hb, m_p.bearing_gain, m_p.gas_gain, xs)
     comps = None
     if return_components:
         xb = (hb[0] * spec[0] + hb[1] * spec[1]) * m_p.bearing_gain
-        xg = np.einsum("pk,pk->k", hb[2 : 2 + N_CYL], spec[2 : 2 + N_CYL]) * m_p.gas_gain
-        xm = xg + hb[6] * spec[6] + hb[7] * spec[7]
-        comps = {"bearing": sfft.irfft(xb, m), "maskers": sfft.irfft(xm, m)}
-    xs = np.empty(spec.shape[1], dtype=np.complex128)
-    pw_sum = _filter_paths(spec, hb, m_p.bearing_gain, m_p.gas_gain, xs)
+        comps = {"bearing": sfft.irfft(xb, m), "maskers": sfft.irfft(xs - xb, m)}
     # masker power by Parseval over the one-sided spectrum (DC and Nyquist once)
     pw0 = abs(_masker_bin(spec, hb, m_p.gas_gain, 0)) ** 2
     pwn = abs(_masker_bin(spec, hb, m_p.gas_gain, spec.shape[1] - 1)) ** 2 if m % 2 == 0 else 0.0
