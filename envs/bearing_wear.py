@@ -110,7 +110,10 @@ class BearingWearEnv(gym.Env):
         surrogate_grid: str = "default",
         surrogate_workers: int | None = None,
         structure: str = "sampled",
+        record_signal: bool = False,
     ):
+        if not isinstance(record_signal, bool):
+            raise TypeError(f"record_signal must be a bool, got {record_signal!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode={render_mode!r}; allowed: {self.metadata['render_modes']}"
@@ -141,6 +144,7 @@ class BearingWearEnv(gym.Env):
         self.surrogate_grid = surrogate_grid
         self.structure_mode = structure
         self._surrogate_workers = surrogate_workers
+        self.record_signal = record_signal
         if action_type == "continuous":
             self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         else:
@@ -307,6 +311,10 @@ class BearingWearEnv(gym.Env):
         s, l = self.physics.action_to_setpoint(a)
         return float(s), float(l)
 
+    @property
+    def _want_signal(self):
+        return self.obs_mode == "signal" or self.record_signal
+
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -336,16 +344,19 @@ class BearingWearEnv(gym.Env):
             self._band = nominal_band()
         # first observation: the engine idles in at mid set-point
         speed, load = self._setpoint(np.zeros(2) if self.action_type == "continuous" else 4)
-        r = self._respond(speed, load, want_signal=self.obs_mode == "signal")
+        r = self._respond(speed, load, want_signal=self._want_signal)
         self._last = r
         self._history.append((self.hours, self._clearance() * 1e6, r.wear_rate, speed, load))
-        return self._obs(r, speed, load), self._info(r, speed, load, 0.0, 0.0)
+        info = self._info(r, speed, load, 0.0, 0.0)
+        if self.record_signal:
+            info["signal"] = r.signal
+        return self._obs(r, speed, load), info
 
     def step(self, action):
         if self.unit is None:
             raise RuntimeError("call reset() before step()")
         speed, load = self._setpoint(action)
-        r = self._respond(speed, load, want_signal=self.obs_mode == "signal")
+        r = self._respond(speed, load, want_signal=self._want_signal)
         ph = self.physics
         dt = ph.hours_per_step * 3600.0
         self.wear_volume += r.wear_rate * ph.wear_acceleration * dt
@@ -364,6 +375,8 @@ class BearingWearEnv(gym.Env):
         self._history.append((self.hours, c * 1e6, r.wear_rate, speed, load))
         obs = self._obs(r, speed, load)
         info = self._info(r, speed, load, energy, penalty)
+        if self.record_signal:
+            info["signal"] = r.signal
         return obs, float(reward), terminated, False, info
 
     def render(self):
@@ -443,6 +456,7 @@ BearingWearEnv.__doc__ += (
     | `physics` | `EnvPhysics()` | ranges, time scale, limits (a mapping is accepted) |
     | `surrogate_grid` | `"default"` | response-table grid (`"coarse"` for quick tests) |
     | `structure` | `"sampled"` | per-unit structure and band, or `"nominal"` (1) |
+    | `record_signal` | `False` | also return the raw window as ``info["signal"]`` |
     | `render_mode` | `None` | `"rgb_array"` |
 
     (1) With full fidelity; the surrogate's features are always the nominal unit's.
