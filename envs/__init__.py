@@ -10,7 +10,7 @@ from .bearing_wear import BearingWearEnv
 
 __all__ = ["BearingWearEnv", "EnvPhysics", "UnitParams", "ENV_ID", "register_envs"]
 
-ENV_ID = "bigend/BearingWear-v0"
+ENV_ID = "bigend/BearingWear-v1"
 
 
 def register_envs() -> None:

@@ -36,21 +36,42 @@ class EnvPhysics:
     load_range_nm : tuple
         Load set-points the action spans [N m].
     hours_per_step : float
-        Operating hours of one step [h].
+        Service hours of one step [h]. Default 25.
     wear_acceleration : float
-        Extra time-compression factor of wear [-]: one step wears the bearing as
-        ``wear_acceleration * hours_per_step`` hours at the model's wear law would. The law
-        itself is already accelerated: its Archard coefficient K = 7e-3 (the paper's) is
-        that of severe wear, about 7000 times the K ~ 1e-6 of a boundary-lubricated
-        bearing alloy in service (Archard & Hirst 1956, Proc. R. Soc. A 236:397), so one
-        1-hour step stands for roughly 7000 service hours of wear. Default 1.
+        Accelerated-test factor on the wear rate [-] (default 1: service wear).
+    wear_coefficient : float
+        Dimensionless Archard coefficient K of the shell's lining against the steel pin,
+        on the asperity-borne load in mixed lubrication [-] (the per-unit multiplier
+        scatters it). See ``docs/physics.md`` ("Service time scale") for its source.
+    shell : str
+        Bearing shell: ``"bimetal"`` (steel + AlSn20Cu lining, the default) or
+        ``"trimetal"`` (steel + CuPb22Sn lining + PbSn10Cu2 overlay); layers in
+        :data:`envs.degradation.SHELLS`.
     clearance_limit_ratio : float
-        Failure when the clearance reaches this multiple of the unit's initial one [-]
-        (the paper's 4x worn case).
-    seizure_hmin : float
-        Failure when the minimum film falls below this [m] (film collapse).
+        The operator's service limit: the radial clearance at which the bearing is
+        condemned, as a multiple of the unit's initial clearance [-]. Default 2.5.
+    film_collapse_ratio : float
+        Film collapse (seizure) when the minimum film falls below this multiple of the
+        composite roughness [-]: a film parameter Lambda = h_min / sigma of 0.5, deep in
+        the boundary regime (Lambda < 1, Hamrock, Schmid & Jacobson, Fundamentals of
+        Machine Elements, 3rd ed., ch. 8).
+    oil_drain_h : float
+        Oil drain interval [h] (15,000 km at an average 30 km/h).
+    oil_ageing : float
+        Rise of the wear coefficient over one drain interval as the anti-wear additives
+        deplete [-] (linear in oil age, reset at each oil change).
+    contamination_rate_per_kh : float
+        Mean number of contamination events per 1000 h (Poisson process) [1/kh].
+    contamination_jump_mean : float
+        Mean rise of the wear-coefficient factor at an event (exponential) [-].
+    contamination_tau_h : float
+        Time constant of the contamination's removal by the oil filter [h].
+    terminal_events : tuple
+        The events that end an episode (subset of :data:`envs.degradation.EVENTS`).
     failure_penalty_kwh : float
-        Reward penalty at failure [kWh].
+        Reward penalty at failure [kWh]: the energy the engine delivers in about 1000 h
+        at the mid set-point (18.8 kW), the cost of an in-service failure (downtime,
+        crank and rod repair) against a planned overhaul.
     n_cycles : int
         Engine cycles in each vibration window.
     fs : float
@@ -61,28 +82,58 @@ class EnvPhysics:
 
     speed_range_rpm: tuple = (1500.0, 3000.0)
     load_range_nm: tuple = (50.0, 110.0)
-    hours_per_step: float = 1.0
+    hours_per_step: float = 25.0
     wear_acceleration: float = 1.0
-    clearance_limit_ratio: float = 4.0
-    seizure_hmin: float = 0.2e-6
-    failure_penalty_kwh: float = 1000.0
+    wear_coefficient: float = 2.0e-5
+    shell: str = "bimetal"
+    clearance_limit_ratio: float = 2.5
+    film_collapse_ratio: float = 0.5
+    oil_drain_h: float = 500.0
+    oil_ageing: float = 0.5
+    contamination_rate_per_kh: float = 1.0
+    contamination_jump_mean: float = 4.0
+    contamination_tau_h: float = 50.0
+    terminal_events: tuple = (
+        "overlay_wear_through",
+        "lining_wear_through",
+        "film_collapse",
+        "clearance_limit",
+    )
+    failure_penalty_kwh: float = 20000.0
     n_cycles: int = 16
     fs: float = 51200.0
     signal_samples: int = 16384
 
     def __post_init__(self):
+        from .degradation import EVENTS, SHELLS
+
         lo, hi = (float(v) for v in self.speed_range_rpm)
-        check_range("speed_range_rpm[0]", lo, 500.0, 6000.0, unit="rpm")
-        check_range("speed_range_rpm[1]", hi, lo, 6000.0, lo_open=True, unit="rpm")
+        check_range("speed_range_rpm[0]", lo, 1500.0, 3000.0, unit="rpm")
+        check_range("speed_range_rpm[1]", hi, lo, 3000.0, lo_open=True, unit="rpm")
         lo2, hi2 = (float(v) for v in self.load_range_nm)
-        check_range("load_range_nm[0]", lo2, 0.0, 200.0, unit="N m")
-        check_range("load_range_nm[1]", hi2, lo2, 200.0, lo_open=True, unit="N m")
+        check_range("load_range_nm[0]", lo2, 50.0, 110.0, unit="N m")
+        check_range("load_range_nm[1]", hi2, lo2, 110.0, lo_open=True, unit="N m")
         object.__setattr__(self, "speed_range_rpm", (lo, hi))
         object.__setattr__(self, "load_range_nm", (lo2, hi2))
         check_range("hours_per_step", self.hours_per_step, 0.0, 1e4, lo_open=True, unit="h")
         check_range("wear_acceleration", self.wear_acceleration, 0.0, 1e6, lo_open=True)
-        check_range("clearance_limit_ratio", self.clearance_limit_ratio, 1.0, 10.0, lo_open=True)
-        check_range("seizure_hmin", self.seizure_hmin, 0.0, 5e-6, unit="m")
+        check_range("wear_coefficient", self.wear_coefficient, 0.0, 1.0, lo_open=True)
+        if self.shell not in SHELLS:
+            raise ValueError(f"shell={self.shell!r}; allowed: {sorted(SHELLS)}")
+        check_range("clearance_limit_ratio", self.clearance_limit_ratio, 1.0, 4.0, lo_open=True)
+        check_range("film_collapse_ratio", self.film_collapse_ratio, 0.0, 2.0)
+        check_range("oil_drain_h", self.oil_drain_h, 1.0, 1e6, unit="h")
+        check_range("oil_ageing", self.oil_ageing, 0.0, 10.0)
+        check_range("contamination_rate_per_kh", self.contamination_rate_per_kh, 0.0, 100.0)
+        check_range("contamination_jump_mean", self.contamination_jump_mean, 0.0, 100.0)
+        check_range("contamination_tau_h", self.contamination_tau_h, 0.01, 1e5, unit="h")
+        te = tuple(self.terminal_events)
+        bad = [e for e in te if e not in EVENTS]
+        if bad or not te:
+            raise ValueError(
+                f"terminal_events={te!r}: each must be one of {list(EVENTS)}, at least one"
+            )
+        object.__setattr__(self, "terminal_events", te)
         check_range("failure_penalty_kwh", self.failure_penalty_kwh, 0.0, 1e7, unit="kWh")
         check_range("n_cycles", self.n_cycles, 1, 256)
         check_range("fs", self.fs, 8000.0, 1e6, unit="Hz")
@@ -128,7 +179,7 @@ class UnitParams:
     roughness : float
         Composite roughness sigma [m].
     wear_multiplier : float
-        Multiplier on the Archard coefficient K = 7e-3 [-].
+        Multiplier on the Archard coefficient ``EnvPhysics.wear_coefficient`` [-].
     structure_seed : int
         Seed of the unit's structural transfer function (per-unit variation).
     """
@@ -158,6 +209,20 @@ OPTION_KEYS = {
 }
 
 
+def reset_hours_stochastic(options: dict) -> tuple[float, bool]:
+    """The ``operating_hours`` [h] and ``stochastic`` reset options, checked."""
+    hours = options.get("operating_hours", 0.0)
+    if hours is None:
+        hours = 0.0
+    if isinstance(hours, bool) or not isinstance(hours, int | float | np.integer | np.floating):
+        raise TypeError(f"reset option operating_hours must be a number [h], got {hours!r}")
+    check_range("operating_hours", float(hours), 0.0, 1e7, unit="h")
+    st = options.get("stochastic", True)
+    if not isinstance(st, bool | np.bool_):
+        raise TypeError(f"reset option stochastic must be a bool, got {st!r}")
+    return float(hours), bool(st)
+
+
 def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitParams:
     """Draw a unit from ``rng`` (always the same number of draws), then apply options."""
     u = rng.random(5)
@@ -173,7 +238,7 @@ def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitPa
         "structure_seed": int(u[4] * 2**62),
     }
     if options:
-        bad = set(options) - set(OPTION_KEYS) - {"operating_hours"}
+        bad = set(options) - set(OPTION_KEYS) - {"operating_hours", "stochastic"}
         if bad:
             raise ValueError(
                 f"unknown reset option(s) {sorted(bad)}; allowed: {sorted(OPTION_KEYS)}"
@@ -192,8 +257,8 @@ class Response:
     Attributes
     ----------
     wear_rate : float
-        Cycle-mean wear volume rate with the unit's wear coefficient, before time
-        compression [m^3/s].
+        Cycle-mean wear volume rate of the table's (or simulator's) wear law, K = 7e-3 on
+        the default preset's 186 HV, before the v1 rescaling [m^3/s].
     hmin : float
         Minimum film thickness over the cycle [m].
     hmin_shell_deg : float

@@ -1,4 +1,4 @@
-"""``bigend/BearingWear-v0``: schedule engine speed and load against big-end bearing wear."""
+"""``bigend/BearingWear-v1``: schedule engine speed and load against big-end bearing wear."""
 
 from __future__ import annotations
 
@@ -18,8 +18,10 @@ from .backend import (
     Response,
     UnitParams,
     full_response,
+    reset_hours_stochastic,
     sample_unit,
 )
+from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
 
 __all__ = ["BearingWearEnv", "feature_bounds", "STATE_NAMES", "DISCRETE_ACTIONS"]
 
@@ -165,6 +167,8 @@ class BearingWearEnv(gym.Env):
         self._q = np.empty((1, 5))
         self._mult = np.empty(1)
         self._table = None
+        self._batch = None
+        self._done = False
         self._structure = None
         self._band = None
         self.unit: UnitParams | None = None
@@ -188,7 +192,28 @@ class BearingWearEnv(gym.Env):
         return self._R, self._L
 
     def _clearance(self):
-        return self.unit.clearance0 + self.wear_volume / self._area
+        return float(self._batch.c[0])
+
+    @property
+    def wear_volume(self):
+        """Wear volume so far [m^3] (uniform-growth equivalent of the clearance rise)."""
+        return (self._batch.c[0] - self._batch.c0[0]) * self._area
+
+    @property
+    def hours(self):
+        """Service hours so far [h]."""
+        return float(self._batch.hours[0])
+
+    def _get_batch(self) -> UnitBatch:
+        if self._batch is None:
+            from simulator.params import default_preset
+
+            sf = default_preset().surface
+            self._batch = UnitBatch(
+                1, self.physics, self.table, self._R, self._L, sf.wear_coefficient,
+                sf.hardness_hv,
+            )  # fmt: skip
+        return self._batch
 
     def _respond(self, speed, load, want_signal=False) -> Response:
         c = self._clearance()
@@ -263,7 +288,7 @@ class BearingWearEnv(gym.Env):
                     self._clearance() * 1e6,
                     self.wear_volume * 1e9,
                     r.hmin * 1e6,
-                    r.wear_rate * 1e9 * 3600 * self.physics.wear_acceleration,
+                    self._rate_now * 1e9,
                     self.unit.viscosity * 1e3,
                     self.unit.roughness * 1e6,
                     self.unit.wear_multiplier,
@@ -275,33 +300,49 @@ class BearingWearEnv(gym.Env):
             return np.clip(v, 0.0, 1e7).astype(np.float32)
         return np.clip(r.signal, -1e6, 1e6).astype(np.float32)
 
-    def _info(self, r: Response, speed, load, energy, penalty):
+    def _info(self, r: Response, speed, load, energy, penalty, out):
+        b = self._batch
         c = self._clearance()
-        climit = self.physics.clearance_limit_ratio * self.unit.clearance0
-        rate_h = r.wear_rate * 3600.0 * self.physics.wear_acceleration  # m^3 per env hour
-        remaining = max(climit - c, 0.0) * self._area
-        rul = remaining / rate_h if rate_h > 0 else float("inf")
-        es = 1.0 - (c - self.unit.clearance0) / (climit - self.unit.clearance0)
+        m = float(b.multiplier([0])[0])
+        self._rate_now = float(out[0, 7]) * m  # [m^3/h], with m(t)
+        ph = self.physics
         return {
-            "clearance_um": c * 1e6,
-            "wear_volume_mm3": self.wear_volume * 1e9,
-            "hmin_um": r.hmin * 1e6,
-            "wear_rate_mm3_h": rate_h * 1e9,
             "operating_hours": self.hours,
-            "energy_kwh": energy,
-            "event_state": float(min(max(es, 0.0), 1.0)),
-            "rul_h": float(min(rul, 1e9)),
+            "step_hours": float(out[0, 3]),
             "speed_rpm": float(speed),
             "load_nm": float(load),
+            "clearance_um": c * 1e6,
+            "wear_volume_mm3": self.wear_volume * 1e9,
+            "wear_depth_um": (c - b.c0[0]) * 1e6,
+            "scar_depth_um": float(b.scar_depth([0])[0]) * 1e6,
+            "layer": b.layer_names([0])[0],
+            "hmin_um": r.hmin * 1e6,
+            "wear_rate_mm3_h": self._rate_now * 1e9,
+            "wear_factor": m,
+            "contamination": float(b.x[0]),
+            "oil_age_h": float(np.mod(self.hours, ph.oil_drain_h)),
+            "event_state": float(b.es[0]),
+            "rul_h": float(out[0, 5]),
+            "failure_mode_next": FAILURE_NAMES[int(out[0, 6])],
+            "failure": self._failure,
+            "energy_kwh": energy,
             "reward_energy": energy,
             "reward_failure": -penalty,
-            "failure": self._failure,
+            "wear_acceleration": ph.wear_acceleration,
+            "stochastic": bool(b.stochastic[0]),
             "unit": dict(self._unit_dict),
         }
 
     def _setpoint(self, action):
         if self.action_type == "discrete":
-            a = DISCRETE_ACTIONS[int(action)]
+            if isinstance(action, bool | np.bool_) or not isinstance(action, int | np.integer):
+                if not (isinstance(action, np.ndarray) and action.shape == ()
+                        and np.issubdtype(action.dtype, np.integer)):
+                    raise ValueError(f"discrete action must be an integer, got {action!r}")
+            k = int(action)
+            if not 0 <= k < len(DISCRETE_ACTIONS):
+                raise ValueError(f"discrete action={k} is out of range; allowed [0, 8]")
+            a = DISCRETE_ACTIONS[k]
         else:
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (2,):
@@ -318,9 +359,13 @@ class BearingWearEnv(gym.Env):
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if self._closed:
+            raise RuntimeError("the environment is closed")
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a mapping, got {type(options).__name__}")
-        self.unit = sample_unit(self.np_random, dict(options) if options else None)
+        opts = dict(options) if options else {}
+        hours, stochastic = reset_hours_stochastic(opts)
+        self.unit = sample_unit(self.np_random, opts or None)
         self._unit_dict = asdict(self.unit)
         from simulator.vibration import Structure
 
@@ -328,10 +373,11 @@ class BearingWearEnv(gym.Env):
             self._structure = Structure.nominal()
         else:
             self._structure = Structure.sample(np.random.default_rng(self.unit.structure_seed))
-        self.wear_volume = 0.0
-        self.hours = float(options.get("operating_hours", 0.0)) if options else 0.0
+        batch = self._get_batch()
+        batch.set_unit(0, self.unit, hours, stochastic)
         self._state_end = None
-        self._failure = ""
+        self._failure = None
+        self._done = False
         self._history = []
         if self.fidelity == "full" and self.structure_mode == "sampled":
             from simulator.monitoring import select_band
@@ -346,35 +392,59 @@ class BearingWearEnv(gym.Env):
         speed, load = self._setpoint(np.zeros(2) if self.action_type == "continuous" else 4)
         r = self._respond(speed, load, want_signal=self._want_signal)
         self._last = r
+        out = batch.advance(
+            [0], np.array([speed]), np.array([load]), np.zeros((1, N_UNIFORMS)),
+            *self._anchors(r, speed, load), dt=0.0, commit=False,
+        )  # fmt: skip
         self._history.append((self.hours, self._clearance() * 1e6, r.wear_rate, speed, load))
-        info = self._info(r, speed, load, 0.0, 0.0)
+        info = self._info(r, speed, load, 0.0, 0.0, out)
         if self.record_signal:
             info["signal"] = r.signal
         return self._obs(r, speed, load), info
 
+    def _anchors(self, r: Response, speed, load):
+        """Full fidelity: the simulator's rate and h_min over the table's at c now."""
+        if self.fidelity != "full":
+            return None, None
+        q = self.table.query(
+            [speed], [load], [self._clearance()],
+            [self.unit.viscosity], [self.unit.roughness],
+        )  # fmt: skip
+        rt, ht = float(q["wear_rate"][0]), float(q["hmin"][0])
+        # the simulator's rate is for the unit's own wear multiplier: the table's is not
+        rf = r.wear_rate / self.unit.wear_multiplier
+        ar = rf / rt if rt > 1e-30 else 1.0
+        ah = r.hmin / ht if ht > 0 else 1.0
+        return np.array([ar]), np.array([ah])
+
     def step(self, action):
         if self.unit is None:
             raise RuntimeError("call reset() before step()")
+        if self._closed:
+            raise RuntimeError("the environment is closed")
+        if self._done:
+            raise RuntimeError(
+                f"the episode has terminated ({self._failure}); call reset() before step()"
+            )
         speed, load = self._setpoint(action)
         r = self._respond(speed, load, want_signal=self._want_signal)
         ph = self.physics
-        dt = ph.hours_per_step * 3600.0
-        self.wear_volume += r.wear_rate * ph.wear_acceleration * dt
-        self.hours += ph.hours_per_step
-        energy = load * speed * math.pi / 30.0 * ph.hours_per_step / 1000.0  # kWh
-        c = self._clearance()
-        self._failure = ""
-        if c >= ph.clearance_limit_ratio * self.unit.clearance0:
-            self._failure = "clearance_limit"
-        elif r.hmin < ph.seizure_hmin:
-            self._failure = "film_collapse"
-        terminated = bool(self._failure)
+        u = self.np_random.random(N_UNIFORMS)
+        out = self._batch.advance(
+            [0], np.array([speed]), np.array([load]), u[None, :], *self._anchors(r, speed, load)
+        )
+        t_el = float(out[0, 3])
+        energy = load * speed * math.pi / 30.0 * t_el / 1000.0  # kWh
+        code = int(out[0, 4])
+        self._failure = FAILURE_NAMES[code]
+        terminated = code > 0
+        self._done = terminated
         penalty = ph.failure_penalty_kwh if terminated else 0.0
         reward = energy - penalty
         self._last = r
-        self._history.append((self.hours, c * 1e6, r.wear_rate, speed, load))
+        self._history.append((self.hours, self._clearance() * 1e6, r.wear_rate, speed, load))
+        info = self._info(r, speed, load, energy, penalty, out)
         obs = self._obs(r, speed, load)
-        info = self._info(r, speed, load, energy, penalty)
         if self.record_signal:
             info["signal"] = r.signal
         return obs, float(reward), terminated, False, info
@@ -389,6 +459,7 @@ class BearingWearEnv(gym.Env):
     def close(self):
         self._closed = True
         self._table = None
+        self._batch = None
 
 
 def _obs_table() -> str:

@@ -262,6 +262,39 @@ class ResponseTable:
             data[key] = arr.reshape(shp + arr.shape[1:])
         return data
 
+    # --- v1 degradation ---------------------------------------------------------------
+    def life_table(self):
+        """(lt, axes, rough_axis) for :func:`envs.degradation.life_profile`: the soft log
+        wear rates on the roughness axis and h_min [m] at every node (cached)."""
+        if not hasattr(self, "_life"):
+            from ._interp import soft_log_rate
+
+            lt = np.concatenate(
+                [soft_log_rate(self.d["log_rate"]), self.d["hmin"][..., None]], axis=-1
+            )
+            ax = tuple(np.ascontiguousarray(a, dtype=np.float64) for a in self.axes)
+            self._life = (
+                np.ascontiguousarray(lt, dtype=np.float64),
+                ax,
+                np.ascontiguousarray(self.rough_axis, dtype=np.float64),
+            )
+        return self._life
+
+    def check_unit(self, unit):
+        """Refuse a unit outside the table's box (the table would clamp it silently)."""
+        g = self.grid
+        rel = 1e-9
+        for name, v, lo, hi, scale, u in (
+            ("clearance_um", unit.clearance0, g.clearance[0], g.clearance[-1], 1e6, "um"),
+            ("viscosity_pas", unit.viscosity, g.viscosity[0], g.viscosity[-1], 1.0, "Pa s"),
+            ("roughness_um", unit.roughness, g.roughness[0], g.roughness[-1], 1e6, "um"),
+        ):
+            if not (lo * (1 - rel) <= v <= hi * (1 + rel)):
+                raise ValueError(
+                    f"{name}={v * scale:.6g} is outside the surrogate table's range "
+                    f"[{lo * scale:.6g}, {hi * scale:.6g}] {u}"
+                )
+
     # --- interpolation --------------------------------------------------------------
     def _pack(self):
         """Pack the interpolated quantities into one (n0, n1, n2, n3, K) array."""

@@ -1,6 +1,6 @@
-"""Numpy-batched surrogate of ``bigend/BearingWear-v0``.
+"""Numpy-batched surrogate of ``bigend/BearingWear-v1``.
 
-``gym.make_vec("bigend/BearingWear-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+``gym.make_vec("bigend/BearingWear-v1", num_envs=N, vectorization_mode="vector_entry_point")``
 gives a :class:`BearingWearVectorEnv`: N units stepped together with one batched table
 interpolation. Each sub-environment keeps its own generator, seeded like a single env
 (``seed + i``), and draws in the same order, so sub-env i reproduces a single
@@ -21,7 +21,8 @@ from gymnasium.vector.utils import batch_space
 
 from simulator.features import FEATURE_NAMES
 
-from .backend import EnvPhysics, sample_unit
+from .backend import EnvPhysics, reset_hours_stochastic, sample_unit
+from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
 
 __all__ = ["BearingWearVectorEnv", "surrogate_response"]
 
@@ -124,6 +125,8 @@ class BearingWearVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps={max_episode_steps} must be >= 1")
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._batch = None
+        self._closed_vec = False
 
     @property
     def table(self):
@@ -138,45 +141,54 @@ class BearingWearVectorEnv(VectorEnv):
         a = np.asarray(a, dtype=np.float64).reshape(self.num_envs, 2)
         return self.physics.action_to_setpoint(a)
 
+    def _batch_state(self):
+        if self._batch is None:
+            from simulator.params import default_preset
+
+            sf = default_preset().surface
+            R, L = self._template._geometry()
+            self._batch = UnitBatch(
+                self.num_envs, self.physics, self.table, R, L, sf.wear_coefficient,
+                sf.hardness_hv,
+            )  # fmt: skip
+        return self._batch
+
     def _reset_units(self, idx, options):
+        b = self._batch_state()
+        opts = dict(options) if options else {}
+        hours, stochastic = reset_hours_stochastic(opts)
         for i in idx:
-            u = sample_unit(self._rngs[i], options)
-            self._c0[i] = u.clearance0
-            self._mu[i] = u.viscosity
-            self._sigma[i] = u.roughness
-            self._mult[i] = u.wear_multiplier
-            self._vol[i] = 0.0
-            self._hours[i] = float(options.get("operating_hours", 0.0)) if options else 0.0
+            u = sample_unit(self._rngs[i], opts or None)
+            b.set_unit(i, u, hours, stochastic)
             self._elapsed[i] = 0
 
     def _respond(self, idx, speed, load):
-        c = self._c0[idx] + self._vol[idx] / self._area
+        b = self._batch
         q = np.empty((idx.size, 5))
         q[:, 0] = speed
         q[:, 1] = load
-        q[:, 2] = np.log(c)
-        q[:, 3] = self._mu[idx]
-        q[:, 4] = np.log(self._sigma[idx])
+        q[:, 2] = np.log(b.c[idx])
+        q[:, 3] = b.mu[idx]
+        q[:, 4] = b.logsig[idx]
         if not hasattr(self.table, "_packed"):
             self.table._pack()
-        return surrogate_response(self.table, q, self._mult[idx], [self._rngs[i] for i in idx])
+        return surrogate_response(self.table, q, b.mult[idx], [self._rngs[i] for i in idx])
 
-    def _obs(self, idx, q, speed, load):
+    def _obs(self, idx, q, speed, load, rate_now):
         if self.obs_mode == "features":
             lo, hi = self.single_observation_space.low, self.single_observation_space.high
             return np.clip(q["features"], lo, hi).astype(np.float32)
-        ph = self.physics
-        c = self._c0[idx] + self._vol[idx] / self._area
+        b = self._batch
         v = np.stack(
             [
-                c * 1e6,
-                self._vol[idx] * 1e9,
+                b.c[idx] * 1e6,
+                (b.c[idx] - b.c0[idx]) * self._area * 1e9,
                 q["hmin"] * 1e6,
-                q["wear_rate"] * 1e9 * 3600 * ph.wear_acceleration,
-                self._mu[idx] * 1e3,
-                self._sigma[idx] * 1e6,
-                self._mult[idx],
-                self._c0[idx] * 1e6,
+                rate_now * 1e9,
+                b.mu[idx] * 1e3,
+                np.exp(b.logsig[idx]) * 1e6,
+                b.mult[idx],
+                b.c0[idx] * 1e6,
                 speed,
                 load,
             ],
@@ -189,60 +201,79 @@ class BearingWearVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, int | np.integer):
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"got {len(seeds)} seeds for {n} environments")
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self._c0 = np.empty(n)
-        self._mu = np.empty(n)
-        self._sigma = np.empty(n)
-        self._mult = np.empty(n)
-        self._vol = np.zeros(n)
-        self._hours = np.zeros(n)
         idx = np.arange(n)
-        self._reset_units(idx, dict(options) if options else None)
+        self._reset_units(idx, options)
         mid = np.full(n, 4) if self.action_type == "discrete" else np.zeros((n, 2))
         speed, load = self._setpoints(mid)
         q = self._respond(idx, speed, load)
+        out = self._batch.advance(idx, speed, load, np.zeros((n, N_UNIFORMS)), dt=0.0,
+                                  commit=False)  # fmt: skip
         self._autoreset[:] = False
-        return self._obs(idx, q, speed, load), self._info(
-            idx, q, speed, load, np.zeros(n), np.zeros(n), np.array([""] * n)
-        )
+        z = np.zeros(n)
+        info = self._info(idx, q, speed, load, z, z, out)
+        return self._obs(idx, q, speed, load, info["wear_rate_mm3_h"] / 1e9), info
 
-    def _info(self, idx, q, speed, load, energy, penalty, failure):
+    def _info(self, idx, q, speed, load, energy, penalty, out):
         ph = self.physics
-        c = self._c0[idx] + self._vol[idx] / self._area
-        climit = ph.clearance_limit_ratio * self._c0[idx]
-        rate_h = q["wear_rate"] * 3600.0 * ph.wear_acceleration
-        remaining = np.maximum(climit - c, 0.0) * self._area
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rul = np.where(rate_h > 0, remaining / np.where(rate_h > 0, rate_h, 1.0), np.inf)
-        es = np.clip(1.0 - (c - self._c0[idx]) / (climit - self._c0[idx]), 0.0, 1.0)
+        b = self._batch
+        m = b.multiplier(idx)
+        rate_now = out[:, 7] * m
+        c = b.c[idx]
+        fail = np.empty(idx.size, dtype=object)
+        fail[:] = [FAILURE_NAMES[int(k)] for k in b.failure[idx]]
+        nxt = np.empty(idx.size, dtype=object)
+        nxt[:] = [FAILURE_NAMES[int(k)] for k in out[:, 6]]
         return {
-            "clearance_um": c * 1e6,
-            "wear_volume_mm3": self._vol[idx] * 1e9,
-            "hmin_um": q["hmin"] * 1e6,
-            "wear_rate_mm3_h": rate_h * 1e9,
-            "operating_hours": self._hours[idx].copy(),
-            "energy_kwh": energy,
-            "event_state": es,
-            "rul_h": np.minimum(rul, 1e9),
+            "operating_hours": b.hours[idx].copy(),
+            "step_hours": out[:, 3].copy(),
             "speed_rpm": speed,
             "load_nm": load,
+            "clearance_um": c * 1e6,
+            "wear_volume_mm3": (c - b.c0[idx]) * self._area * 1e9,
+            "wear_depth_um": (c - b.c0[idx]) * 1e6,
+            "scar_depth_um": b.scar_depth(idx) * 1e6,
+            "layer": np.array(b.layer_names(idx), dtype=object),
+            "hmin_um": q["hmin"] * 1e6,
+            "wear_rate_mm3_h": rate_now * 1e9,
+            "wear_factor": m,
+            "contamination": b.x[idx].copy(),
+            "oil_age_h": np.mod(b.hours[idx], ph.oil_drain_h),
+            "event_state": b.es[idx].copy(),
+            "rul_h": out[:, 5].copy(),
+            "failure_mode_next": nxt,
+            "failure": fail,
+            "energy_kwh": energy,
             "reward_energy": energy,
             "reward_failure": -penalty,
-            "failure": failure,
+            "wear_acceleration": np.full(idx.size, ph.wear_acceleration),
+            "stochastic": b.stochastic[idx].copy(),
         }
 
     def step(self, actions):
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
+        if self._closed_vec:
+            raise RuntimeError("the environment is closed")
         n = self.num_envs
         ph = self.physics
-        speed, load = self._setpoints(actions)
+        a = np.asarray(actions)
+        if self.action_type == "continuous":
+            a = np.asarray(a, dtype=np.float64).reshape(n, 2)
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"actions contain non-finite values: {a}")
+        else:
+            if not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(f"discrete actions must be integers, got dtype {a.dtype}")
+            if np.any((a < 0) | (a > 8)):
+                raise ValueError(f"discrete actions {a} out of range; allowed [0, 8]")
+        speed, load = self._setpoints(a)
         done_prev = self._autoreset.copy()
         if done_prev.any():
             # NEXT_STEP auto-reset: these sub-envs reset now and ignore their action
@@ -253,30 +284,34 @@ class BearingWearVectorEnv(VectorEnv):
             speed = np.where(done_prev, s_mid, speed)
             load = np.where(done_prev, l_mid, load)
         idx = np.arange(n)
+        live = np.flatnonzero(~done_prev)
+        dead = np.flatnonzero(done_prev)
         q = self._respond(idx, speed, load)
-        dt = ph.hours_per_step * 3600.0
-        live = ~done_prev
-        self._vol = self._vol + np.where(live, q["wear_rate"] * ph.wear_acceleration * dt, 0.0)
-        self._hours = self._hours + np.where(live, ph.hours_per_step, 0.0)
-        energy = np.where(live, load * speed * math.pi / 30.0 * ph.hours_per_step / 1000.0, 0.0)
-        c = self._c0 + self._vol / self._area
-        fail_c = c >= ph.clearance_limit_ratio * self._c0
-        fail_h = q["hmin"] < ph.seizure_hmin
-        terminated = live & (fail_c | fail_h)
-        failure = np.where(
-            terminated & fail_c, "clearance_limit", np.where(terminated, "film_collapse", "")
-        )
+        out = np.empty((n, 8))
+        if live.size:
+            u = np.stack([self._rngs[i].random(N_UNIFORMS) for i in live])
+            out[live] = self._batch.advance(live, speed[live], load[live], u)
+        if dead.size:
+            # the reset observation of the single env: the state at the mid set-point
+            out[dead] = self._batch.advance(
+                dead, speed[dead], load[dead], np.zeros((dead.size, N_UNIFORMS)), dt=0.0,
+                commit=False,
+            )  # fmt: skip
+        t_el = np.where(done_prev, 0.0, out[:, 3])
+        energy = load * speed * math.pi / 30.0 * t_el / 1000.0
+        terminated = (~done_prev) & (self._batch.failure > 0)
         penalty = np.where(terminated, ph.failure_penalty_kwh, 0.0)
         reward = energy - penalty
-        self._elapsed = self._elapsed + live
+        self._elapsed = self._elapsed + (~done_prev)
         if self.max_episode_steps is not None:
-            truncated = live & ~terminated & (self._elapsed >= self.max_episode_steps)
+            truncated = (~done_prev) & ~terminated & (self._elapsed >= self.max_episode_steps)
         else:
             truncated = np.zeros(n, dtype=bool)
         self._autoreset = terminated | truncated
-        obs = self._obs(idx, q, speed, load)
-        info = self._info(idx, q, speed, load, energy, penalty, failure)
+        info = self._info(idx, q, speed, load, energy, penalty, out)
+        obs = self._obs(idx, q, speed, load, info["wear_rate_mm3_h"] / 1e9)
         return obs, reward.astype(np.float64), terminated, truncated, info
 
     def close_extras(self, **kwargs):
+        self._closed_vec = True
         self._template.close()

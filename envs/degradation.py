@@ -1,0 +1,670 @@
+"""The v1 degradation process: service-time wear of a layered shell, failure events,
+a stochastic wear coefficient, and the remaining useful life.
+
+What one step does, for one unit held at a set-point (speed, load) for ``dt`` hours:
+
+1. **Wear law at the set-point.** The surrogate table (or the full simulator, anchored to
+   it) gives the cycle-mean Archard volume rate ``r(c)`` under mixed lubrication against
+   the equivalent round-bore clearance ``c`` (:func:`life_profile`: the table collapsed to
+   its clearance nodes at the unit's speed, load, viscosity and roughness). The rate of
+   the unit is ``q(c) = r(c) s(c)``, with ``s`` the ratio of the v1 wear coefficient over
+   the worn layer's hardness to the table's (``K_v1 H_table / (K_table H_layer)``), the
+   unit's multiplier and ``wear_acceleration``.
+2. **A random wear coefficient in time.** The rate is multiplied by ``m(t) = a(t) (1 +
+   X(t))``: oil ageing ``a`` rises linearly with the oil's age from 1 to ``1 +
+   oil_ageing`` over a drain interval and resets at each oil change (anti-wear additive
+   depletion); contamination ``X`` jumps by an exponential amount of mean
+   ``contamination_jump_mean`` at the times of a Poisson process of rate
+   ``contamination_rate_per_kh`` per 1000 h and decays with the filtration time constant
+   ``contamination_tau_h``, and the oil change removes it. With ``stochastic=False``
+   ``X`` follows its expectation instead.
+3. **Exact integration within the step.** At a held set-point ``dc/dt = q(c) m(t) / A``
+   (``A = 2 pi R L``) separates: ``G(c1) - G(c0) = integral m dt`` with the life integral
+   ``G(c) = integral A / q(c) dc``. ``G`` is integrated by 8-point Gauss-Legendre per
+   interval between the table's clearance nodes (in log c, where log r is cubic), ``m``
+   in closed form between the process's jumps and oil changes. A step therefore never
+   overshoots a failure limit, reports the crossing time, and its result does not depend
+   on the step length (beyond rounding).
+4. **Events** are thresholds on the clearance: the scar depth of a worn shell reaching the
+   overlay or lining thickness (a conformal, Dufrane-type scar: :func:`scar_volume`), the
+   operator's service limit ``clearance_limit_ratio * c0``, and film collapse (minimum
+   film below ``film_collapse_ratio`` times the composite roughness).
+5. **RUL**: the hours until the first terminal event if the set-point is held from the
+   current true state, with ``m`` on its expected path from the current contamination
+   level (``E[X(t+s)] = X_inf + (X(t) - X_inf) e^{-s/tau}``, ``X_inf = lambda J tau``,
+   reset at oil changes). It is the RUL under the expected wear coefficient, not the
+   expectation of the RUL (they differ by Jensen's inequality).
+
+Everything is compiled and batched over units (one kernel for the single and the vector
+env, so that both give bit-identical numbers).
+
+References
+----------
+Archard, J. F. (1953). J. Appl. Phys. 24:981. doi:10.1063/1.1721448
+Dufrane, K. F., Kannel, J. W. & McCloskey, T. H. (1983). Wear of steam turbine journal
+bearings at low operating speeds. J. Lubr. Technol. 105(3):313. doi:10.1115/1.3254597
+van Noortwijk, J. M. (2009). A survey of the application of gamma processes in
+maintenance. Reliab. Eng. Syst. Saf. 94(1):2. doi:10.1016/j.ress.2007.03.019
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ._interp import RATE_EPS, _cubic_weights, _locate
+
+__all__ = [
+    "ShellLayer",
+    "SHELLS",
+    "EVENTS",
+    "scar_volume",
+    "scar_depth",
+    "scar_depth_kernel",
+    "life_profile",
+    "degradation_step",
+]
+
+#: Failure events, in the order of their codes (0 = none).
+EVENTS = ("overlay_wear_through", "lining_wear_through", "film_collapse", "clearance_limit")
+
+# Gauss-Legendre nodes and weights on [0, 1]
+_GLX, _GLW = np.polynomial.legendre.leggauss(8)
+GL_X = np.ascontiguousarray(0.5 * (_GLX + 1.0))
+GL_W = np.ascontiguousarray(0.5 * _GLW)
+
+
+@dataclass(frozen=True)
+class ShellLayer:
+    """One layer of a bearing shell.
+
+    Attributes
+    ----------
+    name : str
+        ``"overlay"`` or ``"lining"``.
+    thickness : float
+        Layer thickness [m].
+    hardness_hv : float
+        Vickers hardness [HV].
+    """
+
+    name: str
+    thickness: float
+    hardness_hv: float
+
+
+#: Shells by name. Both after the layer data of automotive plain-bearing makers
+#: (Kopeliovich, "Materials for engine bearings", SubsTech; MAHLE / Federal-Mogul
+#: catalogues): a **bimetal** shell of steel backing and an AlSn20Cu lining (0.2-0.4 mm,
+#: 35-45 HV), the usual passenger-car big-end bearing and the default; a **trimetal** shell
+#: of steel, a cast CuPb22Sn lead-bronze lining (0.2-0.35 mm, 60-90 HV) and an
+#: electroplated PbSn10Cu2 overlay (12-25 um, 12-15 HV).
+SHELLS = {
+    "bimetal": (ShellLayer("lining", 0.25e-3, 40.0),),
+    "trimetal": (ShellLayer("overlay", 20e-6, 14.0), ShellLayer("lining", 0.25e-3, 70.0)),
+}
+
+
+def scar_volume(depth, c0, radius, length):
+    """Wear volume of a conformal scar of maximum depth ``depth`` [m^3].
+
+    A journal of radius R worn into a bore of radius R + c0 leaves a scar that conforms
+    to the journal (Dufrane et al. 1983): the local depth is
+    ``max(0, d - c0 (1 - cos theta))`` about the scar's centre, so the scar spans
+    ``|theta| < beta`` with ``cos beta = 1 - d / c0`` and holds
+    ``V = R L [2 beta (d - c0) + 2 c0 sin beta]``. Past ``d = 2 c0`` the whole bore is
+    worn and ``V = 2 pi R L (d - c0)``, the uniform growth of the paper.
+
+    Parameters
+    ----------
+    depth : float or ndarray
+        Maximum scar depth [m].
+    c0 : float
+        Unworn radial clearance [m].
+    radius, length : float
+        Bearing radius and length [m].
+    """
+    d = np.asarray(depth, dtype=float)
+    full = d >= 2.0 * c0
+    cb = np.clip(1.0 - d / c0, -1.0, 1.0)
+    beta = np.arccos(cb)
+    part = radius * length * (2.0 * beta * (d - c0) + 2.0 * c0 * np.sin(beta))
+    out = np.where(full, 2.0 * math.pi * radius * length * (d - c0), part)
+    return out if out.ndim else float(out)
+
+
+def scar_depth(volume, c0, radius, length):
+    """Maximum depth of the conformal scar that holds ``volume`` [m] (inverse of
+    :func:`scar_volume`, by bisection to 1e-12 relative)."""
+    v = np.atleast_1d(np.asarray(volume, dtype=float))
+    lo = np.zeros_like(v)
+    hi = np.maximum(2.0 * c0, v / (2 * math.pi * radius * length) + c0) * 1.0001 + 1e-12
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        big = scar_volume(mid, c0, radius, length) > v
+        hi = np.where(big, mid, hi)
+        lo = np.where(big, lo, mid)
+    out = 0.5 * (lo + hi)
+    return out if np.ndim(volume) else float(out[0])
+
+
+# --------------------------------------------------------------------------- profile
+@njit(cache=True)
+def life_profile(lt, a0, a1, a2, a3, rax, speed, load, mu, logsig, lr_out, hm_out):
+    """The table at one (speed, load, viscosity, roughness), on its clearance nodes.
+
+    Uses the interpolation of :func:`envs._interp.interp_table` (cubic in log speed,
+    load and viscosity, linear in log roughness for the log rate; multilinear for h_min),
+    summed over every axis but clearance, so that the cubic in log clearance over
+    ``lr_out`` reproduces the table's point value.
+
+    Parameters
+    ----------
+    lt : ndarray (n0, n1, n2, n3, nr + 1)
+        Soft log wear rates on the roughness axis, then h_min [m].
+    lr_out, hm_out : ndarray (n2,)
+        Receive the log rate and h_min at each clearance node.
+    """
+    nr = lt.shape[4] - 1
+    ws = np.empty(4)
+    wl = np.empty(4)
+    wv = np.empty(4)
+    dummy = np.empty(4)
+    la0 = np.log(a0)
+    s0 = _cubic_weights(la0, math.log(speed), ws)
+    s1 = _cubic_weights(a1, load, wl)
+    s3 = _cubic_weights(a3, mu, wv)
+    j, fr = _locate(rax, logsig)
+    i0, f0 = _locate(a0, speed)
+    i1, f1 = _locate(a1, load)
+    i3, f3 = _locate(a3, mu)
+    _ = dummy
+    for k in range(a2.shape[0]):
+        lr0 = 0.0
+        lr1 = 0.0
+        for p0 in range(4):
+            if ws[p0] == 0.0:
+                continue
+            for p1 in range(4):
+                if wl[p1] == 0.0:
+                    continue
+                for p3 in range(4):
+                    if wv[p3] == 0.0:
+                        continue
+                    w = ws[p0] * wl[p1] * wv[p3]
+                    row = lt[s0 + p0, s1 + p1, k, s3 + p3]
+                    lr0 += w * row[j]
+                    lr1 += w * row[j + 1]
+        lr_out[k] = lr0 * (1.0 - fr) + lr1 * fr
+        h = 0.0
+        for c in range(8):
+            b0 = c & 1
+            b1 = (c >> 1) & 1
+            b3 = (c >> 2) & 1
+            w = (f0 if b0 else 1.0 - f0) * (f1 if b1 else 1.0 - f1) * (f3 if b3 else 1.0 - f3)
+            if w != 0.0:
+                h += w * lt[i0 + b0, i1 + b1, k, i3 + b3, nr]
+        hm_out[k] = h
+
+
+@njit(cache=True)
+def _rate_at(a2, lr, u, w):
+    """Table wear rate at log clearance u from the profile [m^3/s]."""
+    s = _cubic_weights(a2, u, w)
+    v = 0.0
+    for a in range(4):
+        if w[a] != 0.0:
+            v += w[a] * lr[s + a]
+    return max(math.exp(v) - RATE_EPS, 0.0)
+
+
+@njit(cache=True)
+def _hmin_at(a2, hm, u):
+    i, f = _locate(a2, u)
+    return hm[i] * (1.0 - f) + hm[i + 1] * f
+
+
+@njit(cache=True)
+def _g_piece(a2, lr, ua, ub, inv_scale, w):
+    """integral of c / (rate(c) scale) du over [ua, ub] in log c (GL-8) [h per m]."""
+    if ub <= ua:
+        return 0.0
+    g = 0.0
+    d = ub - ua
+    for k in range(GL_X.shape[0]):
+        u = ua + d * GL_X[k]
+        r = _rate_at(a2, lr, u, w)
+        if r <= 0.0:
+            return math.inf
+        g += GL_W[k] * math.exp(u) / r
+    return g * d * inv_scale / 3600.0
+
+
+@njit(cache=True)
+def _g_between(a2, lr, ua, ub, breaks, scales, area, w):
+    """Life integral G between log clearances ua < ub [h at unit multiplier]: pieces
+    split at the table nodes and at the layer breaks (log clearance ``breaks``, with the
+    rate scale ``scales[i]`` below ``breaks[i]`` and ``scales[-1]`` above the last)."""
+    if ub <= ua:
+        return 0.0
+    total = 0.0
+    u = ua
+    while u < ub:
+        # next node above u
+        i, f = _locate(a2, u)
+        nxt = a2[i + 1] if f < 1.0 else ub
+        if nxt <= u:
+            nxt = ub
+        # layer at u and next break above u
+        li = 0
+        while li < breaks.shape[0] and breaks[li] <= u:
+            li += 1
+        if li < breaks.shape[0] and breaks[li] < nxt:
+            nxt = breaks[li]
+        if nxt > ub:
+            nxt = ub
+        total += area * _g_piece(a2, lr, u, nxt, 1.0 / scales[li], w)
+        if total == math.inf:
+            return total
+        u = nxt
+    return total
+
+
+@njit(cache=True)
+def _g_cum(a2, lr, u0, breaks, scales, area, w, gcum):
+    """gcum[k] = G(u0 -> a2[k]) for the nodes above u0 (0 below) [h]."""
+    n2 = a2.shape[0]
+    acc = 0.0
+    prev = u0
+    for k in range(n2):
+        if a2[k] <= u0:
+            gcum[k] = 0.0
+            continue
+        if acc < math.inf:
+            acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w)
+        gcum[k] = acc
+        prev = a2[k]
+
+
+@njit(cache=True)
+def _g_to(a2, lr, u0, u, gcum, breaks, scales, area, w):
+    """G(u0 -> u) from the cumulative node values [h]."""
+    if u <= u0:
+        return 0.0
+    i, _ = _locate(a2, u)
+    if a2[i] <= u0:
+        return _g_between(a2, lr, u0, u, breaks, scales, area, w)
+    return gcum[i] + _g_between(a2, lr, a2[i], u, breaks, scales, area, w)
+
+
+@njit(cache=True)
+def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
+    """Log clearance u > u0 with G(u0 -> u) = need: the node interval from the
+    cumulative values, then bisection inside it (to 1e-12 in log c)."""
+    n2 = a2.shape[0]
+    lo = u0
+    glo = 0.0
+    hi = umax
+    for k in range(n2):
+        if a2[k] <= u0:
+            continue
+        if gcum[k] >= need:
+            hi = a2[k]
+            break
+        lo = a2[k]
+        glo = gcum[k]
+    if hi == umax and gcum[n2 - 1] < need:
+        return umax
+    # safeguarded Newton: dG/du = area e^u / (rate(u) scale) / 3600
+    a = lo
+    b = hi
+    u = 0.5 * (lo + hi)
+    for _ in range(60):
+        f = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w) - need
+        if f > 0.0:
+            b = u
+        else:
+            a = u
+        li = 0
+        while li < breaks.shape[0] and breaks[li] <= u:
+            li += 1
+        r = _rate_at(a2, lr, u, w) * scales[li]
+        fp = area * math.exp(u) / r / 3600.0 if r > 0.0 else 0.0
+        un = u - f / fp if fp > 0.0 else 0.5 * (a + b)
+        if not (a < un < b):
+            un = 0.5 * (a + b)
+        if abs(un - u) < 1e-13 or b - a < 1e-13:
+            return un
+        u = un
+    return u
+
+
+@njit(cache=True)
+def _collapse_u(a2, hm, ua, umax, hcrit):
+    """Smallest log clearance >= ua where h_min (linear in log c between nodes) falls to
+    hcrit; umax + 1 if it does not below umax."""
+    if _hmin_at(a2, hm, ua) <= hcrit:
+        return ua
+    i, _ = _locate(a2, ua)
+    u0 = ua
+    h0 = _hmin_at(a2, hm, ua)
+    k = i + 1
+    while k < a2.shape[0]:
+        u1 = min(a2[k], umax)
+        h1 = _hmin_at(a2, hm, u1)
+        if h1 <= hcrit:
+            return u0 + (u1 - u0) * (h0 - hcrit) / (h0 - h1)
+        if u1 >= umax:
+            break
+        u0 = u1
+        h0 = h1
+        k += 1
+    return umax + 1.0
+
+
+# --------------------------------------------------------------------------- m(t)
+@njit(cache=True)
+def _seg_int(d, a0, beta, cc, dd, tau):
+    """integral_0^d (a0 + beta s)(cc + dd e^{-s/tau}) ds."""
+    e = math.exp(-d / tau)
+    return cc * (a0 * d + 0.5 * beta * d * d) + dd * (
+        a0 * tau * (1.0 - e) + beta * (tau * tau * (1.0 - e) - tau * d * e)
+    )
+
+
+@njit(cache=True)
+def _seg_solve(need, dmax, a0, beta, cc, dd, tau):
+    """d in [0, dmax] with _seg_int(d) = need: safeguarded Newton on the monotone
+    integral (its derivative is the integrand, positive)."""
+    lo = 0.0
+    hi = dmax
+    d = min(max(need / max(a0 * (cc + dd), 1e-300), 0.0), dmax)
+    for _ in range(60):
+        f = _seg_int(d, a0, beta, cc, dd, tau) - need
+        if f > 0.0:
+            hi = d
+        else:
+            lo = d
+        fp = (a0 + beta * d) * (cc + dd * math.exp(-d / tau))
+        dn = d - f / fp if fp > 0.0 else 0.5 * (lo + hi)
+        if not (lo < dn < hi):
+            dn = 0.5 * (lo + hi)
+        if abs(dn - d) <= 1e-13 * max(dmax, 1.0) or hi - lo <= 1e-13 * max(dmax, 1.0):
+            return dn
+        d = dn
+    return d
+
+
+@njit(cache=True)
+def _expected_time(need, hours, x, drain, ageing, xinf, tau, horizon):
+    """Hours s until integral of E[m] from ``hours`` reaches ``need`` (inf past horizon)."""
+    if need <= 0.0:
+        return 0.0
+    if need == math.inf:
+        return math.inf
+    beta = ageing / drain
+    t = 0.0
+    age = hours - math.floor(hours / drain) * drain
+    xx = x
+    # the rest of the current drain interval
+    d = drain - age
+    a0 = 1.0 + beta * age
+    i0 = _seg_int(d, a0, beta, 1.0 + xinf, xx - xinf, tau)
+    if i0 >= need:
+        return _seg_solve(need, d, a0, beta, 1.0 + xinf, xx - xinf, tau)
+    need -= i0
+    t += d
+    # whole drain intervals from fresh oil (X = 0) are all alike
+    full = _seg_int(drain, 1.0, beta, 1.0 + xinf, -xinf, tau)
+    k = math.floor(need / full)
+    if k > 0:
+        if t + k * drain > horizon:
+            return math.inf
+        t += k * drain
+        need -= k * full
+    if need <= 0.0:
+        return t
+    return t + _seg_solve(need, drain, 1.0, beta, 1.0 + xinf, -xinf, tau)
+
+
+@njit(cache=True)
+def _realised_path(dt, need, hours, x, drain, ageing, tau, stochastic, xinf, times, jumps, nev):
+    """Walk m(t) over a step of dt hours from (hours, x).
+
+    Returns (M, t_cross, x_end): the integral of m over the step, or up to the crossing
+    time when it reaches ``need`` first (then t_cross < dt, M = need; else t_cross = dt),
+    and X at the end. ``times`` (sorted, in [0, dt)) and ``jumps`` are the step's ``nev``
+    contamination events (stochastic mode); the oil is changed at multiples of ``drain``
+    service hours. Without ``stochastic``, X follows its expectation
+    ``X_inf + (X - X_inf) e^{-s/tau}`` (and is reset at oil changes too).
+    """
+    beta = ageing / drain
+    t = 0.0
+    m = 0.0
+    xx = x
+    e_i = 0
+    last_change = -(hours - math.floor(hours / drain) * drain)
+    next_change = last_change + drain
+    while t < dt:
+        nxt = min(dt, next_change)
+        if stochastic and e_i < nev and times[e_i] < nxt:
+            nxt = times[e_i]
+        d = nxt - t
+        a0 = 1.0 + beta * (t - last_change)
+        if stochastic:
+            cc = 1.0
+            dd = xx
+        else:
+            cc = 1.0 + xinf
+            dd = xx - xinf
+        piece = _seg_int(d, a0, beta, cc, dd, tau)
+        if m + piece >= need:
+            s = _seg_solve(need - m, d, a0, beta, cc, dd, tau)
+            return need, t + s, (cc - 1.0) + dd * math.exp(-s / tau)
+        m += piece
+        xx = (cc - 1.0) + dd * math.exp(-d / tau)
+        t = nxt
+        if stochastic and e_i < nev and times[e_i] <= t:
+            xx += jumps[e_i]
+            e_i += 1
+        if t >= next_change:
+            xx = 0.0  # oil change (also at the step's end): fresh oil, particles gone
+            last_change = next_change
+            next_change += drain
+    return m, dt, xx
+
+
+@njit(cache=True)
+def _first_event(a2, lr, hm, u, umax, c_events, hcrit, terminal, gcum, br, sc, area, w):
+    """(G to the first terminal event from log clearance u [h], its index or -1)."""
+    g_first = math.inf
+    mode = -1
+    for e in range(4):
+        if not terminal[e]:
+            continue
+        if e == 2:
+            ue = _collapse_u(a2, hm, u, umax, hcrit)
+        else:
+            ue = math.log(c_events[e]) if c_events[e] > 0 else umax + 1.0
+        if ue > umax:
+            continue
+        ge = _g_to(a2, lr, u, max(ue, u), gcum, br, sc, area, w)
+        if ge < g_first:
+            g_first = ge
+            mode = e
+    return g_first, mode
+
+
+@njit(cache=True)
+def scar_depth_kernel(volume, c0, radius, length):
+    """:func:`scar_depth` for one scar, compiled [m]."""
+    area = 2.0 * math.pi * radius * length
+    if volume >= area * c0:
+        return c0 + volume / area
+    lo = 0.0
+    hi = 2.0 * c0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        cb = 1.0 - mid / c0
+        beta = math.acos(min(max(cb, -1.0), 1.0))
+        v = radius * length * (2.0 * beta * (mid - c0) + 2.0 * c0 * math.sin(beta))
+        if v > volume:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+# --------------------------------------------------------------------------- step
+@njit(cache=True)
+def degradation_step(
+    lt,
+    a0,
+    a1,
+    a2,
+    a3,
+    rax,
+    speed,
+    load,
+    mu,
+    logsig,
+    c,
+    c_events,
+    breaks,
+    scales,
+    hcrit,
+    terminal,
+    anchor_r,
+    anchor_h,
+    hours,
+    x,
+    dt,
+    drain,
+    ageing,
+    rate_per_h,
+    jump_mean,
+    tau,
+    stochastic,
+    uniforms,
+    area,
+    rul_horizon,
+    out,
+):
+    """Advance N units by one step of ``dt`` hours each (see the module docstring).
+
+    Parameters
+    ----------
+    lt, a0, a1, a2, a3, rax
+        Life table and axes (:func:`life_profile`).
+    speed, load, mu, logsig : ndarray (N,)
+        Set-point [rpm], [N m], viscosity [Pa s], log roughness [log m] of each unit.
+    c : ndarray (N,)
+        Clearance now [m].
+    c_events : ndarray (N, 4)
+        Clearances of the :data:`EVENTS` [m] (the film-collapse column is unused: found
+        from ``hcrit`` on the profile); <= 0 for an event the shell does not have.
+    breaks, scales : ndarray (N, B), (N, B + 1)
+        Log clearances where the worn layer changes, and the rate scale of each layer
+        (table rate to the unit's rate).
+    hcrit : ndarray (N,)
+        Film-collapse minimum film [m].
+    terminal : ndarray (4,) of bool
+        Which events end the episode.
+    anchor_r, anchor_h : ndarray (N,)
+        Full fidelity: the simulator's rate and h_min over the table's at ``c`` (1 for
+        the surrogate).
+    hours, x : ndarray (N,)
+        Service hours and contamination level now.
+    dt, drain, ageing, rate_per_h, jump_mean, tau : float
+        Step [h], oil drain interval [h], oil ageing (rise of the coefficient over a
+        drain interval) [-], contamination events per hour, mean jump [-], decay [h].
+    stochastic : bool
+    uniforms : ndarray (N, 7)
+        Uniform draws of the step: the Poisson count (at most 3 events a step), three
+        times, three jumps.
+    area : float
+        2 pi R L [m^2].
+    rul_horizon : float
+        RUL beyond this many hours is reported as inf [h].
+    out : ndarray (N, 8)
+        Receives per unit: new clearance [m], service hours, contamination level, hours
+        elapsed (dt, or the crossing time), failure code (0 or 1 + event index), RUL [h]
+        after the step (0 at failure, inf if never), code of the event the hold ends in
+        (0 if none), and the unit's wear rate at the new clearance without m(t) [m^3/h].
+    """
+    n2 = a2.shape[0]
+    lr = np.empty(n2)
+    hm = np.empty(n2)
+    gcum = np.empty(n2)
+    w = np.empty(4)
+    times = np.empty(3)
+    jumps = np.empty(3)
+    umax = a2[n2 - 1]
+    xinf = rate_per_h * jump_mean * tau
+    for n in range(speed.shape[0]):
+        life_profile(lt, a0, a1, a2, a3, rax, speed[n], load[n], mu[n], logsig[n], lr, hm)
+        if anchor_r[n] != 1.0 or anchor_h[n] != 1.0:
+            for k in range(n2):
+                r = max(math.exp(lr[k]) - RATE_EPS, 0.0) * anchor_r[n]
+                lr[k] = math.log(r + RATE_EPS)
+                hm[k] = hm[k] * anchor_h[n]
+        br = breaks[n]
+        sc = scales[n]
+        u_now = math.log(c[n])
+        _g_cum(a2, lr, u_now, br, sc, area, w, gcum)
+        g_first, mode = _first_event(
+            a2, lr, hm, u_now, umax, c_events[n], hcrit[n], terminal, gcum, br, sc, area, w
+        )
+        nev = 0
+        if stochastic:
+            mean_n = rate_per_h * dt
+            p = math.exp(-mean_n)
+            cdf = p
+            while uniforms[n, 0] > cdf and nev < 3:
+                nev += 1
+                p *= mean_n / nev
+                cdf += p
+            for i in range(nev):
+                times[i] = uniforms[n, 1 + i] * dt
+            for i in range(nev):
+                for k2 in range(i + 1, nev):
+                    if times[k2] < times[i]:
+                        tmp = times[i]
+                        times[i] = times[k2]
+                        times[k2] = tmp
+            for i in range(nev):
+                jumps[i] = -jump_mean * math.log(1.0 - uniforms[n, 4 + i])
+        mtot, tcross, xe = _realised_path(
+            dt, g_first, hours[n], x[n], drain, ageing, tau, stochastic, xinf, times, jumps, nev
+        )
+        failed = mode >= 0 and mtot >= g_first
+        if failed:
+            if mode == 2:
+                u_new = _collapse_u(a2, hm, u_now, umax, hcrit[n])
+            else:
+                u_new = math.log(c_events[n, mode])
+            u_new = max(u_new, u_now)
+        else:
+            u_new = _invert_g(a2, lr, u_now, mtot, umax, gcum, br, sc, area, w)
+        h_new = hours[n] + tcross
+        out[n, 0] = math.exp(u_new)
+        out[n, 1] = h_new
+        out[n, 2] = xe
+        out[n, 3] = tcross
+        out[n, 4] = (mode + 1) if failed else 0
+        li = 0
+        while li < br.shape[0] and br[li] <= u_new:
+            li += 1
+        out[n, 7] = _rate_at(a2, lr, u_new, w) * sc[li] * 3600.0
+        if failed:
+            out[n, 5] = 0.0
+            out[n, 6] = mode + 1
+            continue
+        # the hold's first event is the same one, mtot closer
+        out[n, 5] = _expected_time(
+            g_first - mtot, h_new, xe, drain, ageing, xinf, tau, rul_horizon
+        )
+        out[n, 6] = mode + 1
