@@ -1,4 +1,4 @@
-"""One episode of ``bigend/BearingWear-v0`` under a baseline policy: table, figure, summary.
+"""One episode of ``bigend/BearingWear-v1`` under a baseline policy: table, figure, summary.
 
 :func:`run_rollout` runs a single unit to failure or to the ``TimeLimit`` and returns the
 trajectory as a :class:`pandas.DataFrame`; with ``out_dir`` it writes, atomically,
@@ -89,7 +89,7 @@ def rollout_episode(env, policy, seed=None, options=None, progress=False, desc="
     Parameters
     ----------
     env : gymnasium.Env
-        A (wrapped) ``bigend/BearingWear-v0``; it must end episodes (``TimeLimit``).
+        A (wrapped) ``bigend/BearingWear-v1``; it must end episodes (``TimeLimit``).
     policy : callable
         ``policy(obs, info) -> action``; its ``reset()`` is called first if it has one.
     seed : int or None
@@ -234,7 +234,7 @@ def run_rollout(
     knock_threshold=None,
     options=None,
 ):
-    """Run one episode of ``bigend/BearingWear-v0`` under a baseline policy.
+    """Run one episode of ``bigend/BearingWear-v1`` under a baseline policy.
 
     Parameters
     ----------
@@ -392,7 +392,7 @@ def add_rollout_parser(subparsers):
     s0, s1 = ph.speed_range_rpm
     l0, l1 = ph.load_range_nm
     p = subparsers.add_parser(
-        "rollout", help="one episode of bigend/BearingWear-v0 under a baseline policy"
+        "rollout", help="one episode of bigend/BearingWear-v1 under a baseline policy"
     )
     p.add_argument("--policy", choices=POLICIES, default="constant")
     p.add_argument(

@@ -1,4 +1,4 @@
-"""Train a stable-baselines3 agent on ``bigend/BearingWear-v0`` and compare it to baselines.
+"""Train a stable-baselines3 agent on ``bigend/BearingWear-v1`` and compare it to baselines.
 
 A thin shim in the rl-zoo3 manner: hyperparameters come from
 ``agents/hyperparams/<algo>.yml`` keyed by env id; the env is a ``make_vec_env`` of
@@ -72,7 +72,7 @@ def load_hyperparams(algo: str = "ppo", env_id: str | None = None, path=None) ->
     algo : str
         Algorithm name; the default file is ``agents/hyperparams/<algo>.yml``.
     env_id : str, optional
-        Key of the block (default ``bigend/BearingWear-v0``).
+        Key of the block (default ``bigend/BearingWear-v1``).
     path : str or path-like, optional
         YAML file to read instead of the packaged one.
     """
@@ -342,7 +342,7 @@ def train(
     algo : str
         One of :data:`ALGOS`.
     env_id : str, optional
-        Gymnasium id (default ``bigend/BearingWear-v0``); also the key of the YAML block.
+        Gymnasium id (default ``bigend/BearingWear-v1``); also the key of the YAML block.
     hyperparams_path : str or path-like, optional
         rl-zoo3 YAML file (default ``agents/hyperparams/<algo>.yml``).
     n_timesteps : int, optional

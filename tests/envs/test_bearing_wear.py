@@ -1,4 +1,4 @@
-"""``bigend/BearingWear-v0``: the Gymnasium contract, seeding, physics of wear and the
+"""``bigend/BearingWear-v1``: the Gymnasium contract, seeding, physics of wear and the
 surrogate against the full simulator."""
 
 import math
@@ -25,7 +25,7 @@ def test_registration_is_idempotent_and_complete():
 
     importlib.reload(envs)
     envs.register_envs()
-    spec = gym.spec("bigend/BearingWear-v0")
+    spec = gym.spec("bigend/BearingWear-v1")
     assert spec.max_episode_steps == 1000
     assert spec.vector_entry_point == "envs.vector:BearingWearVectorEnv"
 
@@ -35,7 +35,7 @@ def test_registration_is_idempotent_and_complete():
 def test_checkers_pass_without_warnings(fidelity, obs_mode):
     """Gymnasium's and SB3's env checkers pass, warnings as errors, every mode."""
     env = gym.make(
-        "bigend/BearingWear-v0",
+        "bigend/BearingWear-v1",
         fidelity=fidelity,
         obs_mode=obs_mode,
         render_mode="rgb_array",
@@ -98,7 +98,7 @@ def test_ten_thousand_random_steps_are_finite_and_clearance_grows():
     """10,000 random steps (with resets at failure or the time limit): no NaN or inf in
     observations, rewards or numeric infos; the clearance never decreases within an
     episode (wear only removes material)."""
-    env = gym.make("bigend/BearingWear-v0", **COARSE)
+    env = gym.make("bigend/BearingWear-v1", **COARSE)
     env.action_space.seed(0)
     obs, info = env.reset(seed=0)
     last_c = info["clearance_um"]
@@ -124,7 +124,7 @@ def test_harsh_operation_fails_sooner_than_gentle():
     sliding speed together (the wear law's physics)."""
     life = {}
     for name, a in (("harsh", [1.0, 1.0]), ("gentle", [-1.0, -1.0])):
-        env = gym.make("bigend/BearingWear-v0", **COARSE)
+        env = gym.make("bigend/BearingWear-v1", **COARSE)
         env.reset(
             seed=5, options={"roughness_um": 0.45, "viscosity_pas": 0.008, "wear_multiplier": 2.0}
         )
@@ -144,7 +144,7 @@ def test_vector_env_matches_single_envs_step_for_step():
     bit for bit, up to the first termination (the same kernel and the same draws)."""
     n = 4
     vec = gym.make_vec(
-        "bigend/BearingWear-v0", num_envs=n, vectorization_mode="vector_entry_point", **COARSE
+        "bigend/BearingWear-v1", num_envs=n, vectorization_mode="vector_entry_point", **COARSE
     )
     assert isinstance(vec.unwrapped if hasattr(vec, "unwrapped") else vec, BearingWearVectorEnv)
     singles = [BearingWearEnv(**COARSE) for _ in range(n)]
@@ -184,7 +184,7 @@ def test_bad_options_and_arguments_raise_clear_errors():
 
 def test_info_has_ground_truth_and_reward_terms():
     """info carries the issue's keys; the reward is the sum of its terms; energy is brake
-    power times time (3000 rpm, 110 N m, 1 h: 34.56 kWh)."""
+    power times the hours the step ran (3000 rpm, 110 N m: 34.56 kW)."""
     env = BearingWearEnv(**COARSE)
     env.reset(seed=0)
     _, r, _, _, info = env.step(np.array([1.0, 1.0], dtype=np.float32))
@@ -200,7 +200,8 @@ def test_info_has_ground_truth_and_reward_terms():
     ):
         assert k in info
     assert r == pytest.approx(info["reward_energy"] + info["reward_failure"])
-    assert info["energy_kwh"] == pytest.approx(110 * 3000 * math.pi / 30 / 1000, rel=1e-12)
+    power_kw = 110 * 3000 * math.pi / 30 / 1000
+    assert info["energy_kwh"] == pytest.approx(power_kw * info["step_hours"], rel=1e-12)
     assert 0.0 <= info["event_state"] <= 1.0
 
 
@@ -217,8 +218,11 @@ def test_surrogate_agrees_with_full_at_a_table_node():
         "roughness_um": 0.45,
         "wear_multiplier": 1.0,
     }
-    full = BearingWearEnv(fidelity="full", structure="nominal", **COARSE)
-    sur = BearingWearEnv(fidelity="surrogate", **COARSE)
+    # a short step (the rate is compared at about the start clearance) and a service
+    # limit inside the table's clearance axis
+    ph = {"hours_per_step": 1e-3, "clearance_limit_ratio": 1.5}
+    full = BearingWearEnv(fidelity="full", structure="nominal", physics=ph, **COARSE)
+    sur = BearingWearEnv(fidelity="surrogate", physics=ph, **COARSE)
     full.reset(seed=1, options=opts)
     sur.reset(seed=1, options=opts)
     a = np.array([1.0, 1.0], dtype=np.float32)  # 3000 rpm, 110 N m: a node

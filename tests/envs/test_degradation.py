@@ -1,0 +1,140 @@
+"""v1 degradation: conformal scar geometry, exact within-step wear integration, failure
+events, the stochastic wear coefficient and the honest RUL (issue 10's checks)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from envs.bearing_wear import BearingWearEnv
+from envs.degradation import EVENTS, scar_depth, scar_volume
+
+COARSE = {"surrogate_grid": "coarse"}
+R, L = 0.024, 0.020
+
+
+def test_scar_volume_limits():
+    """Dufrane conformal scar: continuous at d = 2 c0, where the whole bore is worn and
+    V = 2 pi R L c0 (uniform growth: mean depth c0); small scars follow the closed form
+    V ~ (4/3) sqrt(2 / c0) R L d^1.5 (cos beta ~ 1 - beta^2/2); depth inverts volume."""
+    c0 = 100e-6
+    a = scar_volume(2 * c0 * (1 - 1e-9), c0, R, L)
+    b = scar_volume(2 * c0, c0, R, L)
+    assert a == pytest.approx(2 * math.pi * R * L * c0, rel=1e-6)
+    assert b == pytest.approx(a, rel=1e-6)
+    d = 1e-7
+    small = 4.0 / 3.0 * math.sqrt(2.0 / c0) * R * L * d**1.5
+    assert scar_volume(d, c0, R, L) == pytest.approx(small, rel=1e-3)  # O(d / c0) term
+    for dd in (5e-6, 60e-6, 180e-6, 400e-6):
+        assert scar_depth(scar_volume(dd, c0, R, L), c0, R, L) == pytest.approx(dd, rel=1e-9)
+
+
+def _held_life(env, seed, action, options):
+    """Run a held set-point to failure; (rul predicted at the first step + its hours,
+    realised failure hours, failure, failure_mode_next at the first step, infos)."""
+    env.reset(seed=seed, options=options)
+    a = np.asarray(action, dtype=np.float32)
+    _, _, term, _, info = env.step(a)
+    pred = info["rul_h"] + info["operating_hours"]
+    mode = info["failure_mode_next"]
+    infos = [info]
+    for _ in range(20000):
+        if term:
+            break
+        _, _, term, _, info = env.step(a)
+        infos.append(info)
+    return pred, info["operating_hours"], info["failure"], mode, infos
+
+
+SETPOINTS = ([1.0, 1.0], [0.5, 0.5], [0.0, 0.0], [1.0, -0.5], [-0.5, 1.0])
+
+
+@pytest.mark.parametrize("action", SETPOINTS)
+def test_rul_equals_realised_failure_time(action):
+    """With the stochastic process off, the hours to failure predicted at the first step
+    of a hold equal the realised ones within 2 % (issue 10; both integrate the same wear
+    law, so the difference is the integrators': Gauss-Legendre G against the step walk),
+    and the hold ends in the predicted failure mode. 10 units per set-point."""
+    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0})
+    n = 0
+    for seed in range(10):
+        pred, real, fail, mode, _ = _held_life(env, seed, action, {"stochastic": False})
+        if not math.isfinite(pred):
+            continue  # this unit never fails at this hold
+        n += 1
+        assert real == pytest.approx(pred, rel=0.02)
+        assert fail == mode
+    assert n >= 5
+
+
+def test_step_halving_and_no_overshoot():
+    """Halving the step changes a held failure time by < 1 % (the integration is exact
+    within a step); clearance never decreases; event_state is monotone and exactly 0 at
+    failure; the failing step ends on the event's clearance, never beyond it."""
+    lives = []
+    for hps in (50.0, 25.0):
+        env = BearingWearEnv(**COARSE, physics={"hours_per_step": hps})
+        _, real, fail, _, infos = _held_life(env, 4, [0.5, 0.5], {"stochastic": False})
+        lives.append(real)
+        c = np.array([i["clearance_um"] for i in infos])
+        es = np.array([i["event_state"] for i in infos])
+        assert np.all(np.diff(c) >= 0)
+        assert np.all(np.diff(es) <= 0)
+        assert es[-1] == 0.0 and np.all(es[:-1] > 0)
+        u = env.unwrapped._batch
+        ce = u.c_events[0, EVENTS.index(fail)] * 1e6
+        if fail != "film_collapse":
+            assert c[-1] == pytest.approx(ce, rel=1e-9)
+        assert infos[-1]["step_hours"] <= hps
+    assert lives[1] == pytest.approx(lives[0], rel=0.01)
+
+
+def test_stochastic_copies_bracket_the_prediction():
+    """200 copies of one unit (same unit options, different seeds of the process) fail at
+    different times, and the RUL predicted at the first step under the expected wear
+    coefficient lies between their 10th and 90th percentiles (issue 10)."""
+    opts = {
+        "clearance_um": 100.0,
+        "viscosity_pas": 0.0115,
+        "roughness_um": 0.35,
+        "wear_multiplier": 1.0,
+        "structure_seed": 7,
+    }
+    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0})
+    preds, reals = [], []
+    for seed in range(200):
+        pred, real, _, _, _ = _held_life(env, seed, [0.5, 0.5], opts)
+        preds.append(pred)
+        reals.append(real)
+    reals = np.array(reals)
+    assert np.std(reals) > 0.01 * np.mean(reals)  # the copies diverge
+    p10, p90 = np.percentile(reals, [10, 90])
+    assert p10 <= preds[0] <= p90
+
+
+def test_stepping_after_termination_raises():
+    """A terminated episode cannot be stepped on (it would keep wearing past the limit)."""
+    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 2000.0})
+    env.reset(seed=0)
+    term = False
+    for _ in range(200):
+        _, _, term, _, _ = env.step(np.ones(2, dtype=np.float32))
+        if term:
+            break
+    assert term
+    with pytest.raises(RuntimeError, match="terminated"):
+        env.step(np.ones(2, dtype=np.float32))
+
+
+def test_reset_options_checked():
+    """Bad reset options name the option and its range."""
+    env = BearingWearEnv(**COARSE)
+    for bad in (-5.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="operating_hours"):
+            env.reset(seed=0, options={"operating_hours": bad})
+    with pytest.raises(TypeError, match="stochastic"):
+        env.reset(seed=0, options={"stochastic": "no"})
+    with pytest.raises(ValueError, match="viscosity_pas"):
+        env.reset(seed=0, options={"viscosity_pas": 0.004})
