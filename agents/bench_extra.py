@@ -132,15 +132,15 @@ def bench_env(quick: bool = False) -> dict:
         },
     }
     a = np.zeros(2, dtype=np.float32)
-    env = gym.make("bigend/BearingWear-v1", fidelity="surrogate", surrogate_grid=grid)
+    env = gym.make("bigend/BearingWear-v0", fidelity="surrogate", surrogate_grid=grid)
     _steps_per_second(env, a, 200)
     out["surrogate_steps_per_s"] = _steps_per_second(env, a, 5000 if quick else 30000)
-    env = gym.make("bigend/BearingWear-v1", fidelity="full", surrogate_grid=grid)
+    env = gym.make("bigend/BearingWear-v0", fidelity="full", surrogate_grid=grid)
     _steps_per_second(env, a, 2)
     out["full_steps_per_s"] = _steps_per_second(env, a, 10 if quick else 40)
     out["full_steps_per_s_random_actions"] = _steps_per_second(env, None, 10 if quick else 40)
     vec = gym.make_vec(
-        "bigend/BearingWear-v1",
+        "bigend/BearingWear-v0",
         num_envs=64,
         vectorization_mode="vector_entry_point",
         surrogate_grid=grid,

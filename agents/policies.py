@@ -1,4 +1,4 @@
-"""Baseline operating policies of ``bigend/BearingWear-v1``.
+"""Baseline operating policies of ``bigend/BearingWear-v0``.
 
 Every policy is a callable ``policy(obs, info) -> action`` that returns an action of the
 env's action space (normalised ``[-1, 1]`` set-points, or a ``Discrete(9)`` index), plus a
@@ -161,7 +161,7 @@ class ThresholdPolicy:
     Parameters
     ----------
     env : gymnasium.Env
-        A ``bigend/BearingWear-v1`` env with ``obs_mode="features"`` (the knock indicator
+        A ``bigend/BearingWear-v0`` env with ``obs_mode="features"`` (the knock indicator
         is read from the observation, never from ground truth).
     threshold : float
         Knock-ratio alarm level [-], in (0, 1e6].

@@ -53,7 +53,7 @@ COLUMNS = (
 
 FIDELITIES = ("surrogate", "full")
 
-#: ``failure`` entry of a row without failure (the env's ``info["failure"]`` is ``""``;
+#: ``failure`` entry of a row without failure (the env's ``info["failure"]`` is None;
 #: a named value keeps the CSV free of empty cells, which pandas would read as NaN).
 NO_FAILURE = "none"
 
@@ -79,7 +79,7 @@ def _row(step, obs, info, reward, terminated, truncated, knock_index):
     row["reward"] = float(reward)
     row["terminated"] = bool(terminated)
     row["truncated"] = bool(truncated)
-    row["failure"] = str(info.get("failure", "")) or NO_FAILURE
+    row["failure"] = info.get("failure") or NO_FAILURE
     return row
 
 
@@ -266,7 +266,7 @@ def run_rollout(
     """
     import gymnasium as gym
 
-    from envs import ENV_ID
+    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
     from envs.surrogate import GRIDS
     from simulator._validation import check_choice, check_range
 

@@ -1,4 +1,4 @@
-"""Train a stable-baselines3 agent on ``bigend/BearingWear-v1`` and compare it to baselines.
+"""Train a stable-baselines3 agent on ``bigend/BearingWear-v0`` and compare it to baselines.
 
 A thin shim in the rl-zoo3 manner: hyperparameters come from
 ``agents/hyperparams/<algo>.yml`` keyed by env id; the env is a ``make_vec_env`` of
@@ -72,13 +72,13 @@ def load_hyperparams(algo: str = "ppo", env_id: str | None = None, path=None) ->
     algo : str
         Algorithm name; the default file is ``agents/hyperparams/<algo>.yml``.
     env_id : str, optional
-        Key of the block (default ``bigend/BearingWear-v1``).
+        Key of the block (default ``bigend/BearingWear-v0``).
     path : str or path-like, optional
         YAML file to read instead of the packaged one.
     """
     import yaml
 
-    from envs import ENV_ID
+    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
 
     env_id = env_id or ENV_ID
     path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
@@ -342,7 +342,7 @@ def train(
     algo : str
         One of :data:`ALGOS`.
     env_id : str, optional
-        Gymnasium id (default ``bigend/BearingWear-v1``); also the key of the YAML block.
+        Gymnasium id (default ``bigend/BearingWear-v0``); also the key of the YAML block.
     hyperparams_path : str or path-like, optional
         rl-zoo3 YAML file (default ``agents/hyperparams/<algo>.yml``).
     n_timesteps : int, optional
@@ -373,7 +373,7 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     import envs  # noqa: F401  (registers the ids)
-    from envs import ENV_ID
+    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
     from simulator._validation import check_choice
     from simulator.io import atomic_write_text, write_dataframe_csv
 
@@ -650,7 +650,7 @@ def evaluate(
 # ---------------------------------------------------------------------- CLI
 def add_train_parser(subparsers):
     """Add the ``train`` subcommand to ``subparsers`` (of :func:`agents.cli.build_parser`)."""
-    from envs import ENV_ID
+    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
     from envs.surrogate import GRIDS
 
     from .cli import _range

@@ -111,9 +111,10 @@ def _node_job(args):
     from simulator.vibration import Structure
     from simulator.wear import mixed_wear_rate
 
-    from .backend import EnvPhysics, se_profile
+    from .backend import se_profile
 
-    physics = EnvPhysics(**physics_d)
+    # only the vibration window's settings matter here (v0's and v1's physics both have them)
+    n_cycles, fs = int(physics_d["n_cycles"]), float(physics_d["fs"])
     base = default_preset()
     rough_nom = grid_rough[len(grid_rough) // 2]
     params = base.with_(
@@ -134,7 +135,7 @@ def _node_job(args):
     for s in range(n_seeds):
         rng = np.random.default_rng([node_seed, s])
         f, prof = observe(
-            res, st, rng, band=band, n_cycles=physics.n_cycles, fs=physics.fs, return_profile=True
+            res, st, rng, band=band, n_cycles=n_cycles, fs=fs, return_profile=True
         )
         feats[s] = [f[k] for k in FEATURE_NAMES]
         profs.append(se_profile(prof))

@@ -10,7 +10,7 @@
 # failure penalty from the steps that cause it. Rewards are 8-35 kWh a step and -1000
 # at failure: norm_reward rescales them; the 28 envelope features span many decades
 # (squared-envelope peaks to 1e12): norm_obs with clip_obs 10.
-bigend/BearingWear-v1:
+bigend/BearingWear-v0:
   n_timesteps: !!float 5e5
   policy: MlpPolicy
   n_envs: 8

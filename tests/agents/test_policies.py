@@ -32,7 +32,7 @@ def test_harsh_fails_sooner_than_gentle_on_the_same_unit(coarse_env):
     in 100-200 steps), while 1500 rpm / 50 N m stays in full film and survives the time
     limit with (almost) no wear. The harsh run still delivers more energy per hour, which
     is what makes the trade-off worth learning."""
-    env = gym.make("bigend/BearingWear-v1", max_episode_steps=400, **COARSE)
+    env = gym.make("bigend/BearingWear-v0", max_episode_steps=400, **COARSE)
     harsh = rollout_episode(
         env, make_policy("constant", env, speed_rpm=3000, load_nm=110), seed=3, options=NOMINAL_UNIT
     )
@@ -59,7 +59,7 @@ def test_harsh_never_outlives_gentle_on_drawn_units(coarse_env, seed):
     vary): harsh life <= gentle life and harsh wear >= gentle wear, step for step of the
     shorter run (the surrogate's wear rate grows with speed and load at every
     clearance of the table)."""
-    env = gym.make("bigend/BearingWear-v1", max_episode_steps=200, **COARSE)
+    env = gym.make("bigend/BearingWear-v0", max_episode_steps=200, **COARSE)
     h = rollout_episode(env, make_policy("harsh", env), seed=seed)
     g = rollout_episode(env, make_policy("gentle", env), seed=seed)
     assert _life(h) <= _life(g)
@@ -85,7 +85,7 @@ def test_setpoints_map_through_the_env_physics(coarse_env):
 def test_setpoints_follow_custom_ranges():
     """A physics mapping with other ranges moves the mapping with it (no hard-coded
     1500-3000 rpm): 2500 rpm is mid-range of 1000-4000 rpm."""
-    from envs.bearing_wear import BearingWearEnv
+    from envs.v0.bearing_wear import BearingWearEnv
 
     env = BearingWearEnv(
         physics={"speed_range_rpm": (1000.0, 4000.0), "load_range_nm": (20.0, 120.0)}, **COARSE
@@ -98,7 +98,7 @@ def test_setpoints_follow_custom_ranges():
 def test_discrete_actions_pick_the_grid():
     """With action_type='discrete' the baselines return indices of the 3 x 3 grid:
     gentle 0 (low, low), harsh 8 (high, high), the mid set-point 4."""
-    from envs.bearing_wear import BearingWearEnv
+    from envs.v0.bearing_wear import BearingWearEnv
 
     env = BearingWearEnv(action_type="discrete", **COARSE)
     assert make_policy("gentle", env)(None) == 0
@@ -163,7 +163,7 @@ def test_threshold_policy_extends_life_on_a_nominal_unit(coarse_env):
     alarm to failure (measured: 168 -> 234 -> 517 um), a quarter-hour step lets the rule
     act (alarm at 216 um on the coarse table)."""
     env = gym.make(
-        "bigend/BearingWear-v1",
+        "bigend/BearingWear-v0",
         max_episode_steps=1000,
         physics={"hours_per_step": 0.25},
         **COARSE,
@@ -204,7 +204,7 @@ def test_bad_arguments_raise_clear_errors(coarse_env):
     with pytest.raises(ValueError, match=r"threshold=0.*out of range"):
         make_policy("threshold", env, threshold=0.0)
     with pytest.raises(ValueError, match=r"obs_mode='features', got obs_mode='state'"):
-        make_policy("threshold", gym.make("bigend/BearingWear-v1", obs_mode="state", **COARSE))
+        make_policy("threshold", gym.make("bigend/BearingWear-v0", obs_mode="state", **COARSE))
     with pytest.raises(ValueError, match=rf"shape \({len(FEATURE_NAMES)},\)"):
         make_policy("threshold", env)(np.zeros(3), {})
     with pytest.raises(TypeError, match="no .unwrapped.physics"):

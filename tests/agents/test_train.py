@@ -23,7 +23,7 @@ from agents.train import (
     load_hyperparams,
     train,
 )
-from envs import ENV_ID
+from envs import ENV_ID_V0 as ENV_ID
 from simulator.features import FEATURE_NAMES
 
 

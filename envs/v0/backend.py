@@ -1,0 +1,332 @@
+"""The physics behind the environment: one bearing response per operating interval.
+
+:class:`UnitParams` are the hidden per-unit parameters drawn at reset. Two backends
+answer "what does this unit do at this speed, load and clearance":
+
+* :func:`full_response` runs the simulator (coupled dynamics, warm-started), the wear
+  law and a fresh vibration window every call;
+* :class:`envs.surrogate.ResponseTable` interpolates a table the full simulator built.
+
+Both return a :class:`Response`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from simulator._validation import check_range
+from simulator.features import FEATURE_NAMES
+
+__all__ = ["UnitParams", "Response", "EnvPhysics", "full_response", "sample_unit"]
+
+N_FEATURES = len(FEATURE_NAMES)
+
+
+@dataclass(frozen=True)
+class EnvPhysics:
+    """Fixed physics settings of the environment (not per unit).
+
+    Attributes
+    ----------
+    speed_range_rpm : tuple
+        Speed set-points the action spans [rpm].
+    load_range_nm : tuple
+        Load set-points the action spans [N m].
+    hours_per_step : float
+        Operating hours of one step [h].
+    wear_acceleration : float
+        Extra time-compression factor of wear [-]: one step wears the bearing as
+        ``wear_acceleration * hours_per_step`` hours at the model's wear law would. The law
+        itself is already accelerated: its Archard coefficient K = 7e-3 (the paper's) is
+        that of severe wear, about 7000 times the K ~ 1e-6 of a boundary-lubricated
+        bearing alloy in service (Archard & Hirst 1956, Proc. R. Soc. A 236:397), so one
+        1-hour step stands for roughly 7000 service hours of wear. Default 1.
+    clearance_limit_ratio : float
+        Failure when the clearance reaches this multiple of the unit's initial one [-]
+        (the paper's 4x worn case).
+    seizure_hmin : float
+        Failure when the minimum film falls below this [m] (film collapse).
+    failure_penalty_kwh : float
+        Reward penalty at failure [kWh].
+    n_cycles : int
+        Engine cycles in each vibration window.
+    fs : float
+        Accelerometer sampling rate [Hz].
+    signal_samples : int
+        Length of the ``signal`` observation (samples from the window start).
+    """
+
+    speed_range_rpm: tuple = (1500.0, 3000.0)
+    load_range_nm: tuple = (50.0, 110.0)
+    hours_per_step: float = 1.0
+    wear_acceleration: float = 1.0
+    clearance_limit_ratio: float = 4.0
+    seizure_hmin: float = 0.2e-6
+    failure_penalty_kwh: float = 1000.0
+    n_cycles: int = 16
+    fs: float = 51200.0
+    signal_samples: int = 16384
+
+    def __post_init__(self):
+        lo, hi = (float(v) for v in self.speed_range_rpm)
+        check_range("speed_range_rpm[0]", lo, 500.0, 6000.0, unit="rpm")
+        check_range("speed_range_rpm[1]", hi, lo, 6000.0, lo_open=True, unit="rpm")
+        lo2, hi2 = (float(v) for v in self.load_range_nm)
+        check_range("load_range_nm[0]", lo2, 0.0, 200.0, unit="N m")
+        check_range("load_range_nm[1]", hi2, lo2, 200.0, lo_open=True, unit="N m")
+        object.__setattr__(self, "speed_range_rpm", (lo, hi))
+        object.__setattr__(self, "load_range_nm", (lo2, hi2))
+        check_range("hours_per_step", self.hours_per_step, 0.0, 1e4, lo_open=True, unit="h")
+        check_range("wear_acceleration", self.wear_acceleration, 0.0, 1e6, lo_open=True)
+        check_range("clearance_limit_ratio", self.clearance_limit_ratio, 1.0, 10.0, lo_open=True)
+        check_range("seizure_hmin", self.seizure_hmin, 0.0, 5e-6, unit="m")
+        check_range("failure_penalty_kwh", self.failure_penalty_kwh, 0.0, 1e7, unit="kWh")
+        check_range("n_cycles", self.n_cycles, 1, 256)
+        check_range("fs", self.fs, 8000.0, 1e6, unit="Hz")
+        check_range("signal_samples", self.signal_samples, 256, 2**22)
+        object.__setattr__(self, "n_cycles", int(self.n_cycles))
+        object.__setattr__(self, "signal_samples", int(self.signal_samples))
+
+    def action_to_setpoint(self, action):
+        """Map actions in [-1, 1] to (speed [rpm], load [N m]) linearly; clips first."""
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        s0, s1 = self.speed_range_rpm
+        l0, l1 = self.load_range_nm
+        speed = s0 + 0.5 * (a[..., 0] + 1.0) * (s1 - s0)
+        load = l0 + 0.5 * (a[..., 1] + 1.0) * (l1 - l0)
+        return speed, load
+
+
+#: Ranges of the per-unit draws at reset (uniform unless said otherwise).
+UNIT_RANGES = {
+    # normal radial clearance of a new bearing, around Table I's 100 um [m]
+    "clearance": (90e-6, 110e-6),
+    # oil viscosity at bearing temperature: SAE 10W-30 / 15W-40 at 100-120 C is
+    # 8-15 mPa s (Table I's 30 mPa s is cold oil; physics notes)
+    "viscosity": (0.008, 0.015),
+    # composite roughness of crank pin and shell (physics notes: 0.2-0.5 um) [m]
+    "roughness": (0.25e-6, 0.45e-6),
+    # multiplier on the Archard coefficient, log-uniform (wear coefficients scatter
+    # by a factor of about 2 between nominally equal units, Archard & Hirst 1956)
+    "wear_multiplier": (0.5, 2.0),
+}
+
+
+@dataclass(frozen=True)
+class UnitParams:
+    """Hidden parameters of one engine unit.
+
+    Attributes
+    ----------
+    clearance0 : float
+        Initial radial clearance [m].
+    viscosity : float
+        Oil viscosity [Pa s].
+    roughness : float
+        Composite roughness sigma [m].
+    wear_multiplier : float
+        Multiplier on the Archard coefficient K = 7e-3 [-].
+    structure_seed : int
+        Seed of the unit's structural transfer function (per-unit variation).
+    """
+
+    clearance0: float
+    viscosity: float
+    roughness: float
+    wear_multiplier: float
+    structure_seed: int
+
+    def __post_init__(self):
+        check_range("clearance_um", self.clearance0 * 1e6, 30.0, 300.0, unit="um")
+        check_range("viscosity_pas", self.viscosity, 0.003, 0.05, unit="Pa s")
+        check_range("roughness_um", self.roughness * 1e6, 0.05, 1.0, unit="um")
+        check_range("wear_multiplier", self.wear_multiplier, 0.01, 100.0)
+        check_range("structure_seed", self.structure_seed, 0, 2**63 - 1)
+        object.__setattr__(self, "structure_seed", int(self.structure_seed))
+
+
+#: reset(options=...) keys and the UnitParams field each sets (with unit conversion).
+OPTION_KEYS = {
+    "clearance_um": ("clearance0", 1e-6),
+    "viscosity_pas": ("viscosity", 1.0),
+    "roughness_um": ("roughness", 1e-6),
+    "wear_multiplier": ("wear_multiplier", 1.0),
+    "structure_seed": ("structure_seed", 1),
+}
+
+
+def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitParams:
+    """Draw a unit from ``rng`` (always the same number of draws), then apply options."""
+    u = rng.random(5)
+    c0, c1 = UNIT_RANGES["clearance"]
+    m0, m1 = UNIT_RANGES["viscosity"]
+    r0, r1 = UNIT_RANGES["roughness"]
+    w0, w1 = UNIT_RANGES["wear_multiplier"]
+    vals = {
+        "clearance0": c0 + u[0] * (c1 - c0),
+        "viscosity": m0 + u[1] * (m1 - m0),
+        "roughness": r0 + u[2] * (r1 - r0),
+        "wear_multiplier": math.exp(math.log(w0) + u[3] * (math.log(w1) - math.log(w0))),
+        "structure_seed": int(u[4] * 2**62),
+    }
+    if options:
+        bad = set(options) - set(OPTION_KEYS) - {"operating_hours"}
+        if bad:
+            raise ValueError(
+                f"unknown reset option(s) {sorted(bad)}; allowed: {sorted(OPTION_KEYS)}"
+            )
+        for key, (fld, scale) in OPTION_KEYS.items():
+            if key in options and options[key] is not None:
+                v = options[key]
+                vals[fld] = int(v) if fld == "structure_seed" else float(v) * scale
+    return UnitParams(**vals)
+
+
+@dataclass
+class Response:
+    """What the bearing does over one operating interval (per unit, per step).
+
+    Attributes
+    ----------
+    wear_rate : float
+        Cycle-mean wear volume rate with the unit's wear coefficient, before time
+        compression [m^3/s].
+    hmin : float
+        Minimum film thickness over the cycle [m].
+    hmin_shell_deg : float
+        Shell angle of the minimum film [deg].
+    eccentricity : float
+        Eccentricity ratio at the minimum film [-].
+    features : ndarray (N_FEATURES,)
+        Envelope features in FEATURE_NAMES order.
+    se_profile : ndarray
+        Cycle-averaged squared envelope against crank angle (for rendering).
+    signal : ndarray or None
+        Raw vibration window (``obs_mode="signal"``).
+    mean_speed_rpm, mean_brake_torque : float
+        Measured operating point.
+    state_end : ndarray or None
+        Coupled state at the end of the cycle (warm start of the next step).
+    """
+
+    wear_rate: float
+    hmin: float
+    hmin_shell_deg: float
+    eccentricity: float
+    features: np.ndarray
+    se_profile: np.ndarray
+    signal: np.ndarray | None = None
+    mean_speed_rpm: float = float("nan")
+    mean_brake_torque: float = float("nan")
+    state_end: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+
+SE_PROFILE_POINTS = 128
+
+#: Lead of the full fidelity's warm start [deg]: each step integrates from 180 deg before
+#: its cycle, from the previous step's state there. Against a cold start with 3 warm-up
+#: cycles at rtol 1e-6, after set-point changes between 1500/50 and 3000/110 (100-470 um,
+#: measured with stepping to every output at rtol 1e-3): wear rate within 0.7 %, bearing
+#: force within 1.3 % of its peak (6.5 % at 2000 rpm / 50 N m / 470 um, where a warm-up
+#: cycle gave 8 %), as close as a full warm-up cycle.
+WARM_LEAD_DEG = 180.0
+
+
+def se_profile(profile) -> np.ndarray:
+    """The observation's cycle-averaged squared envelope against crank angle, in
+    :data:`SE_PROFILE_POINTS` bins (means of the 512-point profile that
+    :func:`simulator.monitoring.observe` returns) [(m/s^2)^2]."""
+    prof = np.asarray(profile, dtype=np.float64)
+    return prof.reshape(SE_PROFILE_POINTS, -1).mean(axis=1)
+
+
+def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 3e-4):
+    """SimulationParams of a unit at its current (equivalent round-bore) clearance.
+
+    The environment's full fidelity integrates at ``rtol`` 3e-4 with dense output
+    (``solver.dense_output``: steps set by the error control, outputs interpolated).
+    With its warm start (``WARM_LEAD_DEG``), against a cold start with 3 warm-up cycles
+    at rtol 1e-6 (300 and 470 um; 1500/50, 2250/80, 3000/110): wear rate within +1.3 %,
+    h_min within 0.1 % (measured). Dense output at rtol 1e-3 would be faster still but
+    reads h_min up to 0.5 % low, and the wear rate, exponential in h_min, up to 8 % high;
+    stepping to every output at rtol 1e-3 is as accurate as dense at 3e-4 and slower.
+    """
+    from simulator.params import default_preset
+
+    base = base or default_preset()
+    return base.with_(
+        bearing__clearance=clearance,
+        bearing__viscosity=unit.viscosity,
+        surface__roughness=unit.roughness,
+        surface__wear_coefficient=base.surface.wear_coefficient * unit.wear_multiplier,
+        solver__rtol=rtol,
+        solver__dense_output=True,
+    )
+
+
+def full_response(
+    unit: UnitParams,
+    clearance: float,
+    speed_rpm: float,
+    load_nm: float,
+    rng: np.random.Generator,
+    structure,
+    band,
+    physics: EnvPhysics,
+    *,
+    state: np.ndarray | None = None,
+    want_signal: bool = False,
+    base=None,
+) -> Response:
+    """Run the simulator, the wear law and the vibration synthesis for one step."""
+    from simulator.cycle import simulate
+    from simulator.monitoring import observe
+    from simulator.params import OperatingPoint
+    from simulator.wear import mixed_wear_rate
+
+    params = unit_params_to_sim(unit, clearance, base)
+    op = OperatingPoint(speed_rpm, load_nm)
+    if state is not None:
+        # warm start from the previous step's state WARM_LEAD_DEG before the end of its
+        # cycle: the knock happens just after the firing TDC that opens the cycle, so a new
+        # set-point must settle before the reported cycle; it does within about 60 deg
+        # (simulate's lead_deg), so 1.25 cycles replace a warm-up cycle plus the cycle
+        res = simulate(
+            op, params.with_(solver__warmup_cycles=0), initial_state=state, lead_deg=WARM_LEAD_DEG
+        )
+    else:
+        res = simulate(op, params)
+    feats, sig, prof = observe(
+        res,
+        structure,
+        rng,
+        band=band,
+        n_cycles=physics.n_cycles,
+        fs=physics.fs,
+        return_signal=True,
+        return_profile=True,
+    )
+    vec = np.array([feats[k] for k in FEATURE_NAMES], dtype=np.float64)
+    i = int(np.argmin(res.hmin))
+    signal = None
+    if want_signal:
+        x = np.asarray(sig.x, dtype=np.float32)
+        n = physics.signal_samples
+        signal = np.zeros(n, dtype=np.float32)
+        signal[: min(n, x.size)] = x[:n]
+    return Response(
+        wear_rate=mixed_wear_rate(res),
+        hmin=min(float(res.hmin.min()), res.h_min_fine),
+        hmin_shell_deg=float(res.hmin_shell_deg[i]),
+        eccentricity=float(res.eccentricity[i]),
+        features=vec,
+        se_profile=se_profile(prof),
+        signal=signal,
+        mean_speed_rpm=res.mean_speed_rpm,
+        mean_brake_torque=res.mean_brake_torque,
+        state_end=res.state_at(720.0 - WARM_LEAD_DEG),
+    )
