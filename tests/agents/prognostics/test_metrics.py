@@ -161,7 +161,7 @@ def _profile(t, rul):
     from progpy.uncertain_data import ScalarData
 
     prof = ToEPredictionProfile()
-    for ti, ri in zip(t, rul):
+    for ti, ri in zip(t, rul, strict=True):
         prof.add_prediction(float(ti), ScalarData({"EOL": float(ti + ri)}))
     return prof
 
