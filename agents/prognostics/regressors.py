@@ -267,7 +267,13 @@ def split_units(units, val_fraction, rng: np.random.Generator):
 
 
 def train_regressor(
-    frame, columns, train_units, config: RegressorConfig, *, progress: bool = False
+    frame,
+    columns,
+    train_units,
+    config: RegressorConfig,
+    *,
+    val_units=None,
+    progress: bool = False,
 ) -> RulRegressor:
     """Train a regressor on the rows of ``train_units`` (validation units drawn from them).
 
@@ -281,6 +287,9 @@ def train_regressor(
         Training unit ids (the transform and target scales see only these).
     config : RegressorConfig
         Model and training settings.
+    val_units : sequence, optional
+        Validation unit ids for early stopping (e.g. a dataset's validation split); by
+        default ``val_fraction`` of ``train_units`` drawn with the seed.
     progress : bool
         Show a tqdm bar over epochs.
     """
@@ -289,8 +298,13 @@ def train_regressor(
     for c in ("clearance_um", "rul_realised_h"):
         if c not in frame.columns:
             raise ValueError(f"frame has no {c!r} column (training target)")
-    rng = np.random.default_rng(config.seed)
-    fit_units, val_units = split_units(train_units, config.val_fraction, rng)
+    if val_units is None:
+        rng = np.random.default_rng(config.seed)
+        fit_units, val_units = split_units(train_units, config.val_fraction, rng)
+    else:
+        fit_units, val_units = sorted(train_units), sorted(val_units)
+        if set(fit_units) & set(val_units) or not fit_units or not val_units:
+            raise ValueError("train_units and val_units must be disjoint and non-empty")
     transform = FeatureTransform.fit(frame, columns, fit_units)
     kw = dict(window=config.window, max_rul_h=config.max_rul_h, transform=transform)
     w_fit = make_windows(frame, columns, units=fit_units, **kw)

@@ -1,0 +1,246 @@
+"""``bigend fit-rul`` and ``bigend evaluate-rul`` (wired into ``agents.cli`` by the lead).
+
+``bigend fit-rul --data DIR --model mlp|sequence|health-index --out RUN`` trains on the
+dataset's ``train`` units (early stopping on its ``validation`` units) and writes the run
+(model, normalisation, config). ``bigend evaluate-rul --data DIR --runs RUN... --out DIR``
+scores each run on the dataset's ``test`` units and writes ``metrics.csv``, ``metrics.json``,
+``metrics.md``, ``per_unit.csv`` and three figures (``rul_profiles.png``,
+``rul_error_vs_life.png``, ``feature_quality.png``). A dataset directory is read with
+``agents.datasets.load_dataset`` (imported on use).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+__all__ = ["add_fit_rul_parser", "cmd_fit_rul", "add_evaluate_rul_parser", "cmd_evaluate_rul"]
+
+MODEL_CHOICES = ("mlp", "sequence", "health-index")
+
+
+def _cli():
+    from agents.cli import CLIError, _range
+
+    return CLIError, _range
+
+
+def add_fit_rul_parser(subparsers):
+    """Add ``fit-rul`` to an argparse sub-parser collection."""
+    _, rng = _cli()
+    p = subparsers.add_parser("fit-rul", help="fit a RUL / wear regressor or the HI baseline")
+    p.add_argument("--data", required=True, help="dataset directory")
+    p.add_argument("--model", choices=MODEL_CHOICES, required=True)
+    p.add_argument("--out", required=True, help="run directory to write")
+    p.add_argument(
+        "--window",
+        type=rng("--window", 1, 1000, integer=True),
+        default=16,
+        help="past steps per input of the sequence model (default 16)",
+    )
+    p.add_argument(
+        "--max-rul-h",
+        type=rng("--max-rul-h", 0, 1e6, lo_open=True, unit="h"),
+        default=25.0,
+        help="RUL cap [h] (default 25)",
+    )
+    p.add_argument("--hidden", type=rng("--hidden", 1, 4096, integer=True), default=64)
+    p.add_argument("--max-epochs", type=rng("--max-epochs", 1, 100000, integer=True), default=200)
+    p.add_argument("--patience", type=rng("--patience", 1, 100000, integer=True), default=20)
+    p.add_argument("--seed", type=rng("--seed", 0, 2**31 - 1, integer=True), default=0)
+    p.set_defaults(func=cmd_fit_rul)
+    return p
+
+
+def add_evaluate_rul_parser(subparsers):
+    """Add ``evaluate-rul`` to an argparse sub-parser collection."""
+    _, rng = _cli()
+    p = subparsers.add_parser("evaluate-rul", help="score RUL runs on a dataset's test units")
+    p.add_argument("--data", required=True, help="dataset directory")
+    p.add_argument("--runs", nargs="+", required=True, help="run directories of fit-rul")
+    p.add_argument("--progpy", action="store_true", help="also the ProgPy model-based baseline")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--alpha", type=rng("--alpha", 0, 1, lo_open=True), default=0.2)
+    p.add_argument(
+        "--lambda",
+        dest="lam",
+        type=rng("--lambda", 0, 0.999),
+        default=0.5,
+        help="alpha-lambda lambda, a fraction of life (default 0.5)",
+    )
+    p.add_argument(
+        "--n-plot",
+        type=rng("--n-plot", 1, 16, integer=True),
+        default=4,
+        help="test units in the RUL-profile figure",
+    )
+    p.add_argument("--seed", type=rng("--seed", 0, 2**31 - 1, integer=True), default=0)
+    p.set_defaults(func=cmd_evaluate_rul)
+    return p
+
+
+def _prepare_out(path, CLIError):
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise CLIError(f"--out {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"--out {out}: cannot create ({exc.strerror})") from None
+    return out
+
+
+def _load_data(path, CLIError):
+    if not Path(path).is_dir():
+        raise CLIError(f"--data {path}: no such dataset directory")
+    from agents.datasets import load_dataset
+
+    return load_dataset(path)
+
+
+def load_run(run_dir):
+    """Load a run of ``fit-rul`` (regressor or health index) from its ``config.json``."""
+    d = Path(run_dir)
+    kind = json.loads((d / "config.json").read_text()).get("kind")
+    if kind == "health_index":
+        from .health_index import HealthIndexModel
+
+        return HealthIndexModel.load(d)
+    if kind == "regressor":
+        from .regressors import RulRegressor
+
+        return RulRegressor.load(d)
+    raise ValueError(f"{d}/config.json: unknown kind {kind!r}; allowed 'regressor', 'health_index'")
+
+
+def cmd_fit_rul(args) -> int:
+    """Train and save one run; returns 0."""
+    CLIError, _ = _cli()
+    out = _prepare_out(args.out, CLIError)
+    ds = _load_data(args.data, CLIError)
+    train = list(ds.splits.get("train", []))
+    val = list(ds.splits.get("validation", []))
+    if len(train) < 2:
+        raise CLIError(f"--data {args.data}: needs at least 2 train units, has {len(train)}")
+    cols = list(ds.feature_columns)
+    frame = ds.frame
+    if args.model == "health-index":
+        from .health_index import HealthIndexConfig, fit_health_index
+
+        model = fit_health_index(frame, cols, train, HealthIndexConfig(max_rul_h=args.max_rul_h))
+    else:
+        from .regressors import RegressorConfig, train_regressor
+
+        cfg = RegressorConfig(
+            model=args.model,
+            window=args.window,
+            hidden=args.hidden,
+            max_rul_h=args.max_rul_h,
+            max_epochs=args.max_epochs,
+            patience=args.patience,
+            seed=args.seed,
+        )
+        model = train_regressor(frame, cols, train, cfg, val_units=val or None, progress=True)
+    model.save(out)
+    from simulator.io import write_json
+
+    write_json(
+        out / "fit.json",
+        {
+            "data": str(Path(args.data).resolve()),
+            "train_units": train,
+            "validation_units": val,
+            "model": args.model,
+        },
+    )
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_evaluate_rul(args) -> int:
+    """Score runs on the test units; write the table and figures; returns 0."""
+    CLIError, _ = _cli()
+    if args.progpy:
+        raise CLIError("--progpy: the ProgPy model-based baseline is not available yet")
+    runs = [Path(r) for r in args.runs]
+    for r in runs:
+        if not (r / "config.json").is_file():
+            raise CLIError(f"--runs {r}: not a fit-rul run (no config.json)")
+    out = _prepare_out(args.out, CLIError)
+    ds = _load_data(args.data, CLIError)
+    import numpy as np
+    import pandas as pd
+
+    from . import evaluate as E
+
+    test = list(ds.splits.get("test", []))
+    if not test:
+        raise CLIError(f"--data {args.data}: has no test units")
+    full = ds.frame[ds.frame["unit"].isin(test)]
+    trunc = ds.split("test", truncated=True)
+    meta = ds.meta if isinstance(ds.meta, dict) else {}
+    test_data = str(meta.get("fidelity", Path(args.data).name))
+    rows, per_unit, preds = [], [], {}
+    for r in runs:
+        model = load_run(r)
+        name = model.method
+        pf = model.predict(full)
+        pl = model.predict(trunc, last_only=True)
+        row, pu = E.score_method(
+            name,
+            test_data,
+            pf,
+            full,
+            pl,
+            ds.test_rul,
+            max_rul_h=model.config.max_rul_h,
+            alpha=args.alpha,
+            lam=args.lam,
+            seed=args.seed,
+        )
+        row["run"] = str(r)
+        rows.append(row)
+        per_unit.append(pu.assign(method=name))
+        preds[name if name not in preds else f"{name}:{r.name}"] = pf
+    E.write_table(rows, out)
+    from simulator.io import atomic_write_text
+
+    atomic_write_text(out / "per_unit.csv", pd.concat(per_unit).to_csv(index=False))
+    sample = list(np.random.default_rng(args.seed).permutation(sorted(test))[: args.n_plot])
+    E.plot_rul_profiles(
+        preds, full, out / "rul_profiles.png", units=sorted(sample), alpha=args.alpha
+    )
+    E.plot_error_vs_life(preds, full, out / "rul_error_vs_life.png")
+    train_units = list(ds.splits.get("train", []))
+    fq = E.feature_quality(ds.frame, list(ds.feature_columns), train_units or None)
+    atomic_write_text(out / "feature_quality.csv", fq.to_csv(index=False))
+    E.plot_feature_quality(fq, out / "feature_quality.png")
+    print((out / "metrics.md").read_text())
+    return 0
+
+
+def _standalone_parser():  # for tests and ``python -m agents.prognostics.cli``
+    from agents.cli import _Parser
+
+    ap = _Parser(prog="bigend")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    add_fit_rul_parser(sub)
+    add_evaluate_rul_parser(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    """Run ``fit-rul`` / ``evaluate-rul`` without ``agents.cli`` (same error handling)."""
+    import sys
+
+    CLIError, _ = _cli()
+    a = _standalone_parser().parse_args(argv)
+    try:
+        return int(a.func(a) or 0)
+    except (CLIError, ValueError) as exc:
+        print(f"bigend: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
