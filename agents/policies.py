@@ -15,6 +15,8 @@ gentle     always the lowest speed and load of the ranges
 harsh      always the highest speed and load of the ranges
 threshold  condition-based: harsh until the knock indicator ``knock_ratio`` in the
            observation exceeds ``threshold`` [-], then gentle (latched by default)
+duty       a daily duty cycle: set-points switched by the hour of the day
+           (:data:`DEFAULT_DUTY_SCHEDULE`), the day's start phase drawn from ``rng``
 ========== ==================================================================
 
 The knock indicator (``simulator.features``) is the peak of the cycle-averaged squared
@@ -37,6 +39,8 @@ __all__ = [
     "ConstantPolicy",
     "RandomPolicy",
     "ThresholdPolicy",
+    "DutyCyclePolicy",
+    "DEFAULT_DUTY_SCHEDULE",
     "make_policy",
     "setpoint_to_action",
     "KNOCK_INDEX",
@@ -54,7 +58,19 @@ KNOCK_INDEX = FEATURE_NAMES.index("knock_ratio")
 DEFAULT_KNOCK_THRESHOLD = 1.5
 
 #: Names accepted by :func:`make_policy`.
-POLICIES = ("constant", "random", "gentle", "harsh", "threshold")
+POLICIES = ("constant", "random", "gentle", "harsh", "threshold", "duty")
+
+#: The default day of the ``duty`` policy: ``(hours, speed_rpm, load_nm)`` segments [h,
+#: rpm, N m] in order, summing to 24 h. A genset or pump engine's day: light load at
+#: night, a morning ramp, full load through the working day, part load in the evening.
+#: Every set-point lies in the env's default ranges (1500-3000 rpm, 50-110 N m).
+DEFAULT_DUTY_SCHEDULE = (
+    (8.0, 1500.0, 50.0),
+    (2.0, 2250.0, 80.0),
+    (8.0, 3000.0, 110.0),
+    (2.0, 2600.0, 95.0),
+    (4.0, 2000.0, 65.0),
+)
 
 
 def _physics(env):
@@ -208,6 +224,81 @@ class ThresholdPolicy:
         return f"ThresholdPolicy(threshold={self.threshold!r}, latch={self.latch!r})"
 
 
+class DutyCyclePolicy:
+    """A daily duty cycle: the set-point of the hour of the day, repeated every day.
+
+    At an observation taken at ``operating_hours`` t [h] the policy commands the
+    set-point of the schedule segment that contains the hour of the day
+    ``(t + phase_h) mod period_h``, where ``period_h`` is the sum of the segment
+    lengths (24 h by default) and ``phase_h`` the unit's start phase [h]: drawn
+    uniformly in ``[0, period_h)`` from ``rng`` when one is given (units start their
+    life at different times of day), else the ``phase_h`` argument. The set-point
+    then holds for the step that follows. ``t`` is read from ``info["operating_hours"]``
+    when the caller passes ``info``, else counted from the reset in steps of the env's
+    ``hours_per_step``.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A ``bigend/BearingWear`` env (wrappers are looked through); the set-points must
+        lie in its ``speed_range_rpm`` / ``load_range_nm``.
+    schedule : sequence of (float, float, float)
+        ``(hours, speed_rpm, load_nm)`` segments [h, rpm, N m]; each length in
+        (0, 1e4] h. Default :data:`DEFAULT_DUTY_SCHEDULE`.
+    rng : numpy.random.Generator, optional
+        Draws the start phase (one uniform draw at construction).
+    phase_h : float
+        Start phase when no ``rng`` is given [h], in [0, period).
+    """
+
+    name = "duty"
+
+    def __init__(self, env, schedule=DEFAULT_DUTY_SCHEDULE, rng=None, phase_h: float = 0.0):
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        _, ph = _physics(env)
+        segs = [tuple(float(v) for v in seg) for seg in schedule]
+        if not segs or any(len(seg) != 3 for seg in segs):
+            raise ValueError(
+                f"schedule must be a non-empty sequence of (hours, speed_rpm, load_nm), "
+                f"got {schedule!r}"
+            )
+        for i, (h, _, _) in enumerate(segs):
+            check_range(f"schedule[{i}] hours", h, 0.0, 1e4, lo_open=True, unit="h")
+        self.schedule = tuple(segs)
+        self.period_h = float(sum(h for h, _, _ in segs))
+        self._ends = np.cumsum([h for h, _, _ in segs])
+        self._actions = [setpoint_to_action(env, s, l) for _, s, l in segs]
+        self._dt = float(ph.hours_per_step)
+        if rng is not None:
+            self.phase_h = float(rng.uniform(0.0, self.period_h))
+        else:
+            self.phase_h = check_range(
+                "phase_h", phase_h, 0.0, self.period_h, hi_open=True, unit="h"
+            )
+        self._t = 0.0
+
+    def reset(self) -> None:
+        """Restart the hour count at 0 (the phase stays: it belongs to the unit)."""
+        self._t = 0.0
+
+    def segment(self, hours: float) -> int:
+        """Index of the schedule segment in force at ``hours`` of operation [h]."""
+        tod = (float(hours) + self.phase_h) % self.period_h
+        return int(min(np.searchsorted(self._ends, tod, side="right"), len(self._ends) - 1))
+
+    def __call__(self, obs, info=None):
+        t = self._t
+        if info is not None and "operating_hours" in info:
+            t = float(info["operating_hours"])
+        self._t = t + self._dt
+        a = self._actions[self.segment(t)]
+        return a.copy() if isinstance(a, np.ndarray) else a
+
+    def __repr__(self):
+        return f"DutyCyclePolicy(period_h={self.period_h!r}, phase_h={self.phase_h!r})"
+
+
 def _extreme(env, *, high: bool):
     _, ph = _physics(env)
     i = 1 if high else 0
@@ -226,7 +317,8 @@ def make_policy(name: str, env, **kw):
     **kw
         ``constant``: ``speed_rpm`` [rpm], ``load_nm`` [N m] (within the env's ranges);
         ``random``: ``rng`` (numpy Generator) or ``seed``; ``threshold``: ``threshold``
-        [-], ``latch``. ``gentle`` and ``harsh`` take none.
+        [-], ``latch``; ``duty``: ``schedule``, ``rng`` or ``phase_h``. ``gentle`` and
+        ``harsh`` take none.
 
     Returns
     -------
@@ -239,6 +331,7 @@ def make_policy(name: str, env, **kw):
         "gentle": set(),
         "harsh": set(),
         "threshold": {"threshold", "latch"},
+        "duty": {"schedule", "rng", "phase_h"},
     }
     if name not in allowed:
         raise ValueError(f"policy={name!r} is not allowed; choose one of {list(POLICIES)}")
@@ -254,4 +347,6 @@ def make_policy(name: str, env, **kw):
         return Policy(_extreme(env, high=False), name="gentle")
     if name == "harsh":
         return Policy(_extreme(env, high=True), name="harsh")
+    if name == "duty":
+        return DutyCyclePolicy(env, **kw)
     return ThresholdPolicy(env, **kw)

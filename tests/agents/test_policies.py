@@ -209,4 +209,53 @@ def test_bad_arguments_raise_clear_errors(coarse_env):
         make_policy("threshold", env)(np.zeros(3), {})
     with pytest.raises(TypeError, match="no .unwrapped.physics"):
         make_policy("harsh", object())
-    assert set(POLICIES) == {"constant", "random", "gentle", "harsh", "threshold"}
+    assert set(POLICIES) == {"constant", "random", "gentle", "harsh", "threshold", "duty"}
+
+
+def test_duty_cycle_follows_its_daily_schedule(coarse_env):
+    """Definition of the ``duty`` policy: at hour t it commands the set-point of the
+    segment holding (t + phase) mod 24 h of :data:`DEFAULT_DUTY_SCHEDULE`, so over a
+    rollout the commanded set-points (read back from ``info``, mapped by the env) repeat
+    with a 24 h period and spend each segment's share of the day at its set-point. The
+    action round-trips through float32, so set-points match to float32 resolution of the
+    normalised action times the range (1500 rpm * 2**-24 ~ 1e-4 rpm; 1e-3 allowed)."""
+    from agents.policies import DEFAULT_DUTY_SCHEDULE
+
+    env = gym.make("bigend/BearingWear-v0", max_episode_steps=72, **COARSE)
+    pol = make_policy("duty", env, phase_h=0.0)
+    assert pol.period_h == 24.0
+    df = rollout_episode(env, pol, seed=0, options={**NOMINAL_UNIT, "wear_multiplier": 0.01})
+    assert len(df) == 73  # a very slow-wearing unit lives through three days
+    starts = np.cumsum([0.0] + [h for h, _, _ in DEFAULT_DUTY_SCHEDULE])
+    for k in range(1, len(df)):
+        t = float(df["operating_hours"].iloc[k - 1])  # the action chosen at hour t
+        tod = t % 24.0
+        i = int(np.searchsorted(starts, tod, side="right") - 1)
+        _, s_want, l_want = DEFAULT_DUTY_SCHEDULE[i]
+        assert df["speed_rpm"].iloc[k] == pytest.approx(s_want, abs=1e-3)
+        assert df["load_nm"].iloc[k] == pytest.approx(l_want, abs=1e-3)
+    day = df["speed_rpm"].iloc[1:25].to_numpy()
+    np.testing.assert_array_equal(day, df["speed_rpm"].iloc[25:49].to_numpy())
+    # the default day holds full load (110 N m) for its 8 h working-day segment
+    assert int((df["load_nm"].iloc[1:25] > 109.0).sum()) == 8
+
+
+def test_duty_cycle_phase_is_drawn_from_the_rng(coarse_env):
+    """The start phase is one U(0, 24 h) draw of the passed Generator: the same seed
+    gives the same phase (reproducible units), and the phase shifts the day: the policy
+    with phase p at hour t commands what the zero-phase policy commands at t + p."""
+    env = coarse_env
+    a = make_policy("duty", env, rng=np.random.default_rng(7))
+    b = make_policy("duty", env, rng=np.random.default_rng(7))
+    assert a.phase_h == b.phase_h == np.random.default_rng(7).uniform(0.0, 24.0)
+    z = make_policy("duty", env)
+    for t in range(48):
+        assert a.segment(t) == z.segment(t + a.phase_h)
+    with pytest.raises(ValueError, match=r"phase_h=24.*\[0.0, 24.0\)"):
+        make_policy("duty", env, phase_h=24.0)
+    with pytest.raises(ValueError, match=r"schedule\[0\] hours=0"):
+        make_policy("duty", env, schedule=[(0.0, 2000.0, 80.0)])
+    with pytest.raises(ValueError, match=r"speed_rpm=4000.*1500.0, 3000.0"):
+        make_policy("duty", env, schedule=[(24.0, 4000.0, 80.0)])
+    with pytest.raises(TypeError, match="rng must be a numpy.random.Generator"):
+        make_policy("duty", env, rng=3)
