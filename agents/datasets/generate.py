@@ -19,7 +19,7 @@ with its own shard and seeds) and ``retries``.
 
 numba: the env's kernels compile into numba's ``cache=True`` cache. The driver makes and
 steps one env first (compiling into the cache), and each worker process then loads the
-cache once, under a cluster-wide :class:`distributed.Lock`, before its first unit, so two
+cache once, under a machine-wide file lock, before its first unit, so two
 workers never compile into one cache at once (numba #4807). Nothing here uses
 ``parallel=True`` kernels.
 """
@@ -61,6 +61,10 @@ FIDELITIES = ("surrogate", "full")
 
 #: Format tag of the files (bumped when the layout changes).
 FORMAT = "bigend-gym run-to-failure dataset, layout 1"
+
+#: Lock file (in the temporary folder) serialising the numba warm-up of the processes
+#: of one machine.
+WARM_LOCK_FILE = "bigend-gym-numba-warm.lock"
 
 #: Guard against an env without a time limit: no unit runs past this many steps.
 MAX_STEPS_GUARD = 10**7
@@ -210,31 +214,31 @@ def _env_for(req: dict):
 
 def _warm(req: dict) -> None:
     """Make and step the request's env once in this process (loads, or on first use
-    compiles, numba's cache and the surrogate table). Inside a Dask worker this holds a
-    cluster-wide lock so that workers warm one after another, never compiling into one
-    cache at the same time."""
+    compiles, numba's cache and the surrogate table).
+
+    The warm-up holds an exclusive ``fcntl.flock`` on :data:`WARM_LOCK_FILE` in the
+    machine's temporary folder, so that processes on one machine (the workers of a
+    ``LocalCluster``, or of ``dask worker --nworkers K``) warm one after another and never
+    compile into one cache at the same time (numba #4807). The OS releases the lock when
+    its holder dies, so a worker killed while warming blocks nobody.
+    """
+    import fcntl
+    import tempfile
+
     key = json.dumps([req["env_id"], req["env_kwargs"]], sort_keys=True)
     with _WARM_LOCK:
         if key in _WARMED:
             return
-        lock = None
-        try:
-            from distributed import Lock, get_worker
-
-            get_worker()
-            lock = Lock("bigend-gym-numba-warm")
-        except (ImportError, ValueError):
-            lock = None
-        if lock is not None:
-            lock.acquire()
-        try:
-            env = _env_for(req)
-            env.reset(seed=0)
-            env.step(np.zeros(env.action_space.shape, dtype=np.float32)
-                     if env.action_space.shape else 0)
-        finally:
-            if lock is not None:
-                lock.release()
+        path = os.path.join(tempfile.gettempdir(), WARM_LOCK_FILE)
+        with open(path, "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                env = _env_for(req)
+                env.reset(seed=0)
+                shape = env.action_space.shape
+                env.step(np.zeros(shape, dtype=np.float32) if shape else 0)
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
         _WARMED.add(key)
 
 
@@ -535,7 +539,7 @@ def _run_on_dask(req, root, sch, todo, *, workers, scheduler, client, batch_size
             else:
                 own_cluster = LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True,
-                    dashboard_address=None,
+                    dashboard_address=":0",
                 )
                 client = own_client = Client(own_cluster)
         threads = sum(client.nthreads().values()) or 1
