@@ -225,6 +225,14 @@ def _warm(req: dict) -> None:
     import fcntl
     import tempfile
 
+    import gymnasium  # noqa: F401  (imports outside the lock: they compile nothing)
+
+    import envs  # noqa: F401
+    import envs.bearing_wear  # noqa: F401
+    import envs.surrogate  # noqa: F401
+    import envs.vector  # noqa: F401
+    import simulator.monitoring  # noqa: F401
+
     key = json.dumps([req["env_id"], req["env_kwargs"]], sort_keys=True)
     with _WARM_LOCK:
         if key in _WARMED:
