@@ -260,6 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_rollout_parser(sub)
     add_train_parser(sub)
+    from agents.datasets.cli import add_dataset_parser
+    from agents.prognostics.cli import add_evaluate_rul_parser, add_fit_rul_parser
+
+    add_dataset_parser(sub)
+    add_fit_rul_parser(sub)
+    add_evaluate_rul_parser(sub)
     return ap
 
 
