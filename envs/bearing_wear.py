@@ -488,34 +488,38 @@ BearingWearEnv.__doc__ += (
 
     A new unit is drawn from ``self.np_random``: initial radial clearance U(90, 110) um,
     oil viscosity U(8, 15) mPa s (hot SAE 10W-30 to 15W-40), composite roughness
-    U(0.25, 0.45) um, Archard-coefficient multiplier log-U(0.5, 2) on K = 7e-3, and a
-    structural transfer function (per-unit modal variation). ``reset(options=...)``
-    fixes any of ``clearance_um``, ``viscosity_pas``, ``roughness_um``,
-    ``wear_multiplier``, ``structure_seed``, ``operating_hours``; unknown or out-of-range
-    options raise ``ValueError``. The first observation is taken at the mid set-point.
+    U(0.25, 0.45) um, a multiplier log-U(0.5, 2) on the wear coefficient
+    ``EnvPhysics.wear_coefficient`` (2e-5), and a structural transfer function.
+    ``reset(options=...)`` fixes any of ``clearance_um``, ``viscosity_pas``,
+    ``roughness_um``, ``wear_multiplier``, ``structure_seed``, ``operating_hours`` [h],
+    and ``stochastic`` (default True; False replaces the random wear coefficient by its
+    expectation); unknown, mistyped or out-of-range options (the table's box) raise. The
+    first observation is taken at the mid set-point.
 
     ## Episode End
 
-    Termination: the clearance reaches ``clearance_limit_ratio`` (default 4) times the
-    initial clearance (``info["failure"] == "clearance_limit"``), or the minimum film
-    falls below ``seizure_hmin`` (0.2 um, ``"film_collapse"``). Truncation: by the
-    ``TimeLimit`` wrapper of the registration (``max_episode_steps=1000``).
+    Termination at the first of the terminal events (``info["failure"]`` names it; None
+    before): ``lining_wear_through`` (the conformal scar's depth reaches the lining,
+    0.25 mm of AlSn20Cu in the default bimetal shell), ``overlay_wear_through`` (trimetal
+    shell), ``film_collapse`` (minimum film below 0.5 x the composite roughness) and
+    ``clearance_limit`` (the operator's service limit, 2.5 x the initial clearance). The
+    failing step ends at the crossing time (``info["step_hours"]``). Stepping a
+    terminated episode raises. Truncation: by the ``TimeLimit`` wrapper of the
+    registration (``max_episode_steps=1000``, 25,000 service hours at the defaults).
 
-    ## Time scale
+    ## Time scale and degradation
 
-    One step is ``hours_per_step`` (default 1) real operating hours of energy. Wear is
-    time-compressed as in accelerated life testing: the wear law's Archard coefficient
-    K = 7e-3 (the paper's) is that of severe wear, about 7000 times that of a
-    boundary-lubricated bearing alloy in service (K ~ 1e-6), so a 1-hour step stands for
-    roughly 7000 service hours of wear; ``wear_acceleration`` (default 1) compresses it
-    further. ``info["operating_hours"]`` and ``info["rul_h"]`` count env hours (steps
-    times ``hours_per_step``); ``info["wear_rate_mm3_h"]`` is per env hour. Measured over 60
-    random units (default surrogate): under a uniform random policy the median unit fails
-    after 134 steps (quartiles 23 to beyond the 1000-step limit, 30 % reach it: units
-    differ widely in oil, roughness and wear coefficient); held at 3000 rpm / 110 N m the
-    median is 21 steps (quartiles 6-127), at the mid set-point half the units reach the
-    limit, at 1500 rpm / 50 N m 98 %. Once the clearance passes about 2x the wear runs away
-    within a few hours (hundreds of mm^3/h); set ``hours_per_step`` below 1 to resolve it.
+    One step is ``hours_per_step`` (default 25) **service hours**. Wear is integrated
+    exactly within the step (the life integral of the wear law at the held set-point, the
+    random wear coefficient in closed form between its jumps): no step overshoots a limit,
+    and the result does not depend on the step length. The wear coefficient varies in
+    time: oil ageing (+50 % over a 500 h drain interval), contamination events (Poisson,
+    1 per 1000 h, exponential jumps of mean 4, decaying in 50 h). ``info["rul_h"]`` is the
+    hours to the first terminal event if the set-point is held from the true state, with
+    the coefficient on its expected path (inf if the hold never fails);
+    ``info["failure_mode_next"]`` the event it ends in; ``info["event_state"]`` a health
+    index falling linearly with clearance towards the nearest clearance-defined event,
+    never rising, exactly 0 at failure. All of it is in :mod:`envs.degradation`.
 
     ## Arguments
 
@@ -545,6 +549,11 @@ BearingWearEnv.__doc__ += (
 
     ## Version History
 
-    * v0: initial version.
+    * v1: service-time wear (K = 2e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
+      within-step integration, layered shell with wear-through events, the operator's
+      service limit and film collapse as separate events, stochastic wear coefficient,
+      the RUL of a held set-point, failure penalty 20,000 kWh, set-point ranges equal to
+      the surrogate table's box; stepping after termination raises.
+    * v0: initial version (kept unchanged as ``bigend/BearingWear-v0``, :mod:`envs.v0`).
     """
 )
