@@ -15,9 +15,9 @@ __all__ = ["bench_vibration"]
 
 def _observe_split(result, structure, band, rng, n_cycles, fs):
     """One observation as ``observe`` runs it, timed in two parts: synthesis, analysis."""
-    from simulator.features import envelope_features
-    from simulator.monitoring import cylinder_order, vibration_inputs
-    from simulator.vibration import synthesize
+    from simulator.vibration.features import envelope_features
+    from simulator.vibration.monitoring import cylinder_order, vibration_inputs
+    from simulator.vibration.synthesis import synthesize
 
     t0 = time.perf_counter()
     sig = synthesize(vibration_inputs(result), structure, rng, n_cycles=n_cycles, fs=fs)
@@ -43,10 +43,10 @@ def bench_vibration(quick: bool = False) -> dict:
     """
     import numpy as np
 
-    from simulator.cycle import simulate
-    from simulator.monitoring import NOMINAL_BAND_HZ, observe
+    from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint, default_preset
-    from simulator.vibration import Structure
+    from simulator.vibration.monitoring import NOMINAL_BAND_HZ, observe
+    from simulator.vibration.structure import Structure
 
     n_cycles, fs = 16, 51200.0
     repeats = 30 if quick else 200

@@ -65,7 +65,7 @@ def _median_time(fn, repeats):
 
 
 def bench_simulator(quick=False) -> dict:
-    from simulator.cycle import simulate
+    from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint, default_preset
 
     op = OperatingPoint(3000, 110)

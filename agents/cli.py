@@ -86,7 +86,7 @@ def _params_from_args(a):
 
 
 def cmd_simulate(a):
-    from simulator.cycle import simulate
+    from simulator.dynamics.cycle import simulate
     from simulator.io import write_json
 
     params = _params_from_args(a)
@@ -107,8 +107,8 @@ def cmd_simulate(a):
 
 
 def cmd_orbit(a):
+    from simulator.bearing.orbit import read_load_csv, solve_orbit
     from simulator.io import write_json
-    from simulator.orbit import read_load_csv, solve_orbit
 
     try:
         load = read_load_csv(a.load_csv, period_deg=a.period_deg)
@@ -147,7 +147,7 @@ def cmd_benchmark(a):
 
 
 def cmd_paper(a):
-    from simulator.study import run_paper
+    from simulator.study.paper import run_paper
 
     presets = ("paper", "default") if a.preset == "both" else (a.preset,)
     summary = run_paper(
@@ -163,7 +163,7 @@ def cmd_paper(a):
 
 
 def cmd_vibration(a):
-    from simulator.monitoring import run_vibration
+    from simulator.vibration.report import run_vibration
 
     out = run_vibration(
         a.speed_rpm,
@@ -192,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write a PNG of force, film thickness and velocities")
     p.set_defaults(func=cmd_simulate)
 
-    from simulator.films import MODEL_IDS
+    from simulator.bearing.films import MODEL_IDS
 
     p = sub.add_parser("orbit", help="bearing-only orbit under a load-diagram CSV")
     p.add_argument("--load-csv", required=True, help="columns crank_deg, Fx_N, Fy_N")

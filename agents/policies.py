@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from simulator._validation import check_range
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = [
     "POLICIES",

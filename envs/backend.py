@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from simulator._validation import check_range
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = ["UnitParams", "Response", "EnvPhysics", "full_response", "sample_unit"]
 
@@ -283,10 +283,10 @@ def full_response(
     base=None,
 ) -> Response:
     """Run the simulator, the wear law and the vibration synthesis for one step."""
-    from simulator.cycle import simulate
-    from simulator.monitoring import observe
+    from simulator.bearing.wear import mixed_wear_rate
+    from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint
-    from simulator.wear import mixed_wear_rate
+    from simulator.vibration.monitoring import observe
 
     params = unit_params_to_sim(unit, clearance, base)
     op = OperatingPoint(speed_rpm, load_nm)

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from simulator.features import FEATURE_NAMES, FEATURE_UNITS
+from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 from .backend import (
     N_FEATURES,
@@ -235,7 +235,7 @@ class BearingWearEnv(gym.Env):
         return r
 
     def _surrogate_signal(self, speed, load, c):
-        from simulator.monitoring import observe
+        from simulator.vibration.monitoring import observe
 
         rec = self.table.nearest_cycle(speed, load, c, self.unit.viscosity)
         _, sig = observe(
@@ -322,7 +322,7 @@ class BearingWearEnv(gym.Env):
             raise TypeError(f"options must be a mapping, got {type(options).__name__}")
         self.unit = sample_unit(self.np_random, dict(options) if options else None)
         self._unit_dict = asdict(self.unit)
-        from simulator.vibration import Structure
+        from simulator.vibration.structure import Structure
 
         if self.structure_mode == "nominal":
             self._structure = Structure.nominal()
@@ -334,7 +334,7 @@ class BearingWearEnv(gym.Env):
         self._failure = ""
         self._history = []
         if self.fidelity == "full" and self.structure_mode == "sampled":
-            from simulator.monitoring import select_band
+            from simulator.vibration.monitoring import select_band
 
             sel = select_band(self._structure, np.random.default_rng(self.unit.structure_seed))
             self._band = tuple(float(v) for v in sel.band_hz)

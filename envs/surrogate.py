@@ -40,7 +40,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = ["SurrogateGrid", "ResponseTable", "GRIDS", "cache_dir"]
 
@@ -105,11 +105,11 @@ def _code_digest() -> str:
 def _node_job(args):
     """Full-simulator response at one node (runs in a worker process)."""
     (speed, load, clearance, viscosity), grid_rough, n_seeds, physics_d, node_seed = args
-    from simulator.cycle import simulate
-    from simulator.monitoring import observe
+    from simulator.bearing.wear import mixed_wear_rate
+    from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint, default_preset
-    from simulator.vibration import Structure
-    from simulator.wear import mixed_wear_rate
+    from simulator.vibration.monitoring import observe
+    from simulator.vibration.structure import Structure
 
     from .backend import EnvPhysics, se_profile
 
@@ -168,7 +168,7 @@ _BAND_CACHE = {}
 def nominal_band():
     """Demodulation band of the nominal structure, fixed from a healthy baseline."""
     if "band" not in _BAND_CACHE:
-        from simulator.monitoring import NOMINAL_BAND_HZ
+        from simulator.vibration.monitoring import NOMINAL_BAND_HZ
 
         _BAND_CACHE["band"] = tuple(float(v) for v in NOMINAL_BAND_HZ)
     return _BAND_CACHE["band"]
@@ -345,7 +345,7 @@ class ResponseTable:
         """
         from types import SimpleNamespace
 
-        from simulator.combustion import calibrate_pressure
+        from simulator.engine.combustion import calibrate_pressure
         from simulator.params import OperatingPoint, default_preset
 
         q = [speed, load, math.log(clearance), viscosity]

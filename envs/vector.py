@@ -19,7 +19,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 from .backend import EnvPhysics, sample_unit
 

@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
-from simulator.envelope import fast_kurtogram
-from simulator.features import envelope_features, features_to_array
-from simulator.vibration import Structure, example_inputs, synthesize
+from simulator.vibration.envelope import fast_kurtogram
+from simulator.vibration.features import envelope_features, features_to_array
+from simulator.vibration.structure import Structure
+from simulator.vibration.synthesis import example_inputs, synthesize
 
 
 def main(argv=None) -> dict:

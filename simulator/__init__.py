@@ -4,7 +4,7 @@ The seed paper is Haneef, Randall & Peng, "Dynamic Simulation of IC Engine Beari
 Fault Detection and Wear Prediction"; ``docs/physics.md`` lists every departure from it.
 """
 
-from .params import (
+from simulator.params import (
     BearingParams,
     CombustionParams,
     EngineParams,
@@ -37,7 +37,7 @@ __all__ = [
 
 def __getattr__(name):
     if name == "simulate":
-        from .cycle import simulate
+        from simulator.dynamics.cycle import simulate
 
         return simulate
     raise AttributeError(name)

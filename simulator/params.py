@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from ._validation import check_choice, check_range
+from simulator._validation import check_choice, check_range
 
 __all__ = [
     "BearingParams",

@@ -16,7 +16,7 @@ from agents.policies import (
     setpoint_to_action,
 )
 from agents.rollout import rollout_episode
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 from .conftest import COARSE, NOMINAL_UNIT
 

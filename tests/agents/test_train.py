@@ -24,7 +24,7 @@ from agents.train import (
     train,
 )
 from envs import ENV_ID
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 
 def test_run_folder_is_complete(trained_run):

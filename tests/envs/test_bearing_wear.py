@@ -13,7 +13,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import envs
 from envs.bearing_wear import BearingWearEnv
 from envs.vector import BearingWearVectorEnv
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 COARSE = {"surrogate_grid": "coarse"}
 

@@ -8,9 +8,9 @@ import pytest
 
 from envs.backend import EnvPhysics
 from envs.surrogate import GRIDS, ResponseTable
-from simulator.cycle import simulate
+from simulator.bearing.wear import mixed_wear_rate
+from simulator.dynamics.cycle import simulate
 from simulator.params import OperatingPoint, default_preset
-from simulator.wear import mixed_wear_rate
 
 # Floor of the comparison: the wear rate that takes a nominal bearing (c0 = 100 um, D = 48
 # mm, L = 20 mm) from c0 to the 4 c0 failure limit in the 1000-step (1000 h) time limit:

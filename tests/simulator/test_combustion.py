@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from simulator.combustion import (
+from simulator.engine.combustion import (
     calibrate_pressure,
     cylinder_volume,
     friction_torque,

@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 from simulator import dynamics as D
-from simulator.combustion import calibrate_pressure
-from simulator.cycle import parameter_vector, simulate
-from simulator.films import squeeze_force, squeeze_force_jac, squeeze_force_jac_r
+from simulator.bearing.contact import asperity_force_gt
+from simulator.bearing.film_jacobians import squeeze_force_jac, squeeze_force_jac_r
+from simulator.bearing.films import squeeze_force
+from simulator.dynamics.cycle import simulate
+from simulator.dynamics.param_vector import parameter_vector
+from simulator.dynamics.reference import reference_cycle
+from simulator.engine.combustion import calibrate_pressure
 from simulator.params import OperatingPoint, default_preset, paper_preset
-from simulator.reference import reference_cycle
-from simulator.wear import asperity_force_gt
 
 
 @pytest.fixture(scope="module")
@@ -343,7 +345,7 @@ def test_dense_output_matches_stepping_to_every_output():
     after TDC): the interpolation error must sit far below the integration tolerance.
     Force within 1e-4 of its peak, h_min and the mixed wear rate within 1e-4 (measured
     8.5e-6, 8e-6, 4e-7)."""
-    from simulator.wear import mixed_wear_rate
+    from simulator.bearing.wear import mixed_wear_rate
 
     op = OperatingPoint(3000, 110)
     step = simulate(op, default_preset(bearing__clearance=400e-6))
@@ -363,7 +365,7 @@ def test_warm_start_with_a_lead_settles_before_the_cycle():
     environment's full fidelity (rtol 3e-4, dense output). Wear rate within 3 % and h_min
     within 0.5 % (measured +1.3 %, -0.1 %), speed and brake torque at their set-points
     (1 % and 2 %, item 2 of the core issue); bad leads are refused."""
-    from simulator.wear import mixed_wear_rate
+    from simulator.bearing.wear import mixed_wear_rate
 
     base = default_preset(bearing__clearance=470e-6)
     ref = simulate(OperatingPoint(3000, 110), base.with_(solver__warmup_cycles=3))

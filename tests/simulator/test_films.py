@@ -16,18 +16,15 @@ from scipy.integrate import IntegrationWarning
 from scipy.integrate import quad as _quad
 
 from simulator import films
-from simulator.films import (
+from simulator.bearing.film_closed_form import (
     EPS_MAX,
-    MODEL_IDS,
-    film_force,
-    finite_squeeze_force,
     long_squeeze_force,
     paper_long_force,
-    pressure_field,
     short_squeeze_force,
-    squeeze_force,
 )
-from simulator.reynolds import solve_reynolds
+from simulator.bearing.film_finite_table import finite_squeeze_force
+from simulator.bearing.films import MODEL_IDS, film_force, pressure_field, squeeze_force
+from simulator.bearing.reynolds import solve_reynolds
 
 R, L, C, MU = 0.024, 0.02, 1e-4, 0.03
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from simulator.kinematics import (
+from simulator.engine.kinematics import (
     pin_kinematics,
     rigid_bearing_load,
     rigid_crank_terms,

@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 
 from simulator import monitoring as M
-from simulator.cycle import simulate
-from simulator.features import FEATURE_NAMES
+from simulator.dynamics.cycle import simulate
 from simulator.params import EngineParams, OperatingPoint, default_preset, paper_preset
-from simulator.vibration import Structure, VibrationSignal
+from simulator.vibration.features import FEATURE_NAMES
+from simulator.vibration.structure import Structure
+from simulator.vibration.synthesis import VibrationSignal
 
 
 def _sim(rpm, load, c_um, preset=default_preset):

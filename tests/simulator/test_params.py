@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from simulator.combustion import calibrate_pressure
+from simulator.engine.combustion import calibrate_pressure
 from simulator.params import (
     BearingParams,
     ModelOptions,

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from simulator.films import film_force
-from simulator.reynolds import ReynoldsSolution, solve_reynolds
+from simulator.bearing.films import film_force
+from simulator.bearing.reynolds import ReynoldsSolution, solve_reynolds
 
 R, L, C, MU = 0.024, 0.02, 1e-4, 0.03
 

@@ -9,10 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from simulator.cycle import CycleResult, simulate
+from simulator.bearing.reynolds import solve_reynolds
+from simulator.bearing.reynolds_film import ReynoldsFilm
+from simulator.dynamics.cycle import simulate
+from simulator.dynamics.result import CycleResult
+from simulator.dynamics.reynolds_cycle import simulate_reynolds
 from simulator.params import OperatingPoint, default_preset
-from simulator.reynolds import solve_reynolds
-from simulator.reynolds_loop import ReynoldsFilm, simulate_reynolds
 
 R, L, C, MU = 0.024, 0.02, 1e-4, 0.03
 

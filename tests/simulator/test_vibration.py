@@ -7,7 +7,7 @@ import pytest
 import scipy.fft as sfft
 
 from simulator import vibration as V
-from simulator.features import envelope_features
+from simulator.vibration.features import envelope_features
 
 FS = 51200.0
 

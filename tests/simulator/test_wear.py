@@ -6,25 +6,22 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from simulator.cycle import simulate
-from simulator.params import OperatingPoint, SurfaceParams, default_preset, paper_preset
-from simulator.wear import (  # noqa: PLC2701 - kernel inputs under test
+from simulator.bearing.contact import (
     _GL_W,
     _GL_X,
     GT_LOG_TABLE,
-    BearingWearState,
-    advance_wear,
     asperity_force,
     asperity_force_gt,
     asperity_force_tab,
     asperity_pressure,
     asperity_table,
-    cycle_wear,
     gt_f52,
     gt_f52_fit,
     gt_vector,
-    mixed_wear_rate,
 )
+from simulator.bearing.wear import BearingWearState, advance_wear, cycle_wear, mixed_wear_rate
+from simulator.dynamics.cycle import simulate
+from simulator.params import OperatingPoint, SurfaceParams, default_preset, paper_preset
 
 
 def _f52_quad(lam):

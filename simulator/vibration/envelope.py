@@ -48,11 +48,11 @@ __all__ = [
     "octave_bands",
 ]
 
+
 FOUR_STROKE_CYCLE_RAD = 4.0 * math.pi
 """Crank angle of one four-stroke engine cycle (720 deg) [rad]."""
 
 
-# --------------------------------------------------------------------------- helpers
 def _as_1d(name: str, x) -> np.ndarray:
     a = np.asarray(x, dtype=float)
     if a.ndim != 1 or a.size < 2:
@@ -103,7 +103,6 @@ def _se_from_spectrum(spec: np.ndarray, n: int, k_lo: int, k_hi: int) -> np.ndar
     return z.real * z.real + z.imag * z.imag
 
 
-# --------------------------------------------------------------------------- envelope
 def squared_envelope(x, fs: float, band) -> np.ndarray:
     """Squared envelope of ``x`` in a frequency band, by complex demodulation.
 
@@ -212,7 +211,6 @@ def _band_rms_from_spectrum(spec: np.ndarray, n: int, fs: float, band) -> float:
     return float(np.sqrt((w * p).sum()) / n)
 
 
-# --------------------------------------------------------------------------- kurtosis
 def spectral_kurtosis(x, fs: float, nperseg: int = 256) -> tuple[np.ndarray, np.ndarray]:
     """Spectral kurtosis by the short-time Fourier transform (Antoni 2006 [1]_).
 
@@ -406,7 +404,6 @@ def fast_kurtogram(x, fs: float, nlevel: int = 4) -> Kurtogram:
     )
 
 
-# --------------------------------------------------------------------------- bands
 def octave_bands(f_lo: float = 800.0, f_hi: float = 12800.0) -> tuple[tuple[float, float], ...]:
     """Consecutive octave bands ``(f, 2 f)`` from ``f_lo`` up to ``f_hi`` [Hz]."""
     f_lo = check_range("f_lo", f_lo, 0.0, None, lo_open=True, unit="Hz")
@@ -479,7 +476,6 @@ def fixed_modal_bands(
     return tuple((a, b) for a, b in merged)
 
 
-# --------------------------------------------------------------------------- angle domain
 def _lowpass_fft(x: np.ndarray, fs: float, cutoff: float) -> np.ndarray:
     """Zero-phase FFT low-pass with a raised-cosine roll-off from 0.85 to 1.0 cutoff."""
     n = x.size

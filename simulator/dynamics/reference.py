@@ -19,11 +19,13 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .combustion import calibrate_pressure
-from .dynamics import coupled_accel
-from .params import OperatingPoint, SimulationParams, get_preset
+from simulator.dynamics.coupled import coupled_accel
+from simulator.engine.combustion import calibrate_pressure
+from simulator.params import OperatingPoint, SimulationParams, get_preset
 
-__all__ = ["reference_cycle"]
+__all__ = [
+    "reference_cycle",
+]
 
 
 def reference_cycle(
@@ -57,7 +59,7 @@ def reference_cycle(
         ``hmin_um``, ``hmin_crank_deg`` (from ``theta0``), ``steps``, ``nfev``,
         ``wall_s``, ``y_end`` (state at theta0 + 4 pi).
     """
-    from .cycle import parameter_vector
+    from simulator.dynamics.param_vector import parameter_vector
 
     pres = calibrate_pressure(op, params.engine, params.combustion, params.friction)
     table = np.ascontiguousarray(pres.p)
@@ -129,7 +131,7 @@ def _main(argv=None):
     import os
 
     out["numba_disabled"] = os.environ.get("NUMBA_DISABLE_JIT", "0") == "1"
-    from .io import write_json
+    from simulator.io import write_json
 
     write_json(a.json, out)
     return 0

@@ -56,7 +56,11 @@ from simulator._validation import (
     check_range,
 )
 
-__all__ = ["ReynoldsSolution", "solve_reynolds"]
+__all__ = [
+    "ReynoldsSolution",
+    "solve_reynolds",
+]
+
 
 _CAVITATION = ("half-sommerfeld", "swift-stieber")
 

@@ -23,14 +23,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_choice, check_range
-from .dynamics import mobility_orbit
-from .films import MODEL_IDS
+from simulator._validation import check_choice, check_range
+from simulator.bearing.films import MODEL_IDS
+from simulator.bearing.mobility import mobility_orbit
 
-__all__ = ["LoadDiagram", "OrbitResult", "read_load_csv", "solve_orbit"]
+__all__ = [
+    "LoadDiagram",
+    "OrbitResult",
+    "read_load_csv",
+    "solve_orbit",
+]
+
 
 _ANGLE = ("crank_deg", "angle_deg", "theta_deg", "crank_angle_deg")
+
+
 _FX = ("Fx_N", "fx_N", "Fx", "fx")
+
+
 _FY = ("Fy_N", "fy_N", "Fy", "fy")
 
 

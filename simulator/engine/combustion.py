@@ -29,8 +29,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._validation import check_range
-from .params import CombustionParams, EngineParams, FrictionParams, OperatingPoint
+from simulator._validation import check_range
+from simulator.params import CombustionParams, EngineParams, FrictionParams, OperatingPoint
 
 __all__ = [
     "R_AIR",
@@ -43,12 +43,15 @@ __all__ = [
     "calibrate_pressure",
 ]
 
+
 #: Specific gas constant of air [J/(kg K)].
 R_AIR = 287.05
+
 
 #: Highest intake pressure a calibration may ask for [Pa]: wide-open throttle of a
 #: naturally aspirated engine (ambient plus a little ram effect).
 MAX_INTAKE_PRESSURE = 1.05e5
+
 
 #: Grid resolution of the tabulated pressure trace [deg].
 TABLE_STEP_DEG = 0.1

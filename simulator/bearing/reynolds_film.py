@@ -1,11 +1,4 @@
-"""The finite-difference Reynolds solver in the loop: ``force_model="reynolds"``.
-
-Booker's mobility method (massless journal, as ``dynamics="mobility"`` in
-:func:`simulator.cycle.simulate`) with the film force of
-:func:`simulator.reynolds.solve_reynolds` (half-Sommerfeld, round bore) at every stage,
-instead of a closed form or the finite table: at each RK4 stage the squeeze velocity
-``v_s`` is found whose FD film force plus the Greenwood-Tripp asperity force (when in
-the loop) balances the rigid slider-crank load.
+"""The finite-difference Reynolds film in the loop: ``force_model="reynolds"``.
 
 The FD film depends on the kinematics only through ``v_s`` (the Reynolds right side is
 ``-12 mu v_s . n``), and for a given eccentricity the discrete operator does not depend
@@ -18,28 +11,24 @@ pressurised set stops changing (two to four iterations, each a sum over the grid
 sparse factorization per stage: slow (about 1 ms per stage at the default grid) but
 independent of the table.
 
-The discretization is that of :func:`~simulator.reynolds.solve_reynolds` with
-``de = v_s`` and no rotation (as in :func:`simulator.films.build_finite_table`), built
-here once per eccentricity so that the negative part of the linear pressure is
-available; ``tests/simulator/test_reynolds_loop.py`` checks the two agree to rounding.
-
-Only the mobility dynamics is supported: the coupled model would need the film force
-and its Jacobians at every Rosenbrock stage of steps down to 1e-6 rad, i.e. 10^4-10^5 FD
-solves per cycle, and its stiff error control is not meaningful on a film force that is
-only piecewise smooth in the state (the pressurised set of grid nodes jumps).
+The discretization is that of :func:`~simulator.bearing.reynolds.solve_reynolds` with
+``de = v_s`` and no rotation (as in
+:func:`simulator.bearing.film_finite_table.build_finite_table`), built here once per
+eccentricity so that the negative part of the linear pressure is available;
+``tests/simulator/bearing/test_reynolds_film.py`` checks the two agree to rounding.
+:class:`ReynoldsFilm` is the film, :func:`_orbit` Booker's mobility orbit with it; the
+cycle driver is :func:`simulator.dynamics.reynolds_cycle.simulate_reynolds`.
 """
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._validation import check_range
-from .params import OperatingPoint, SimulationParams
+from simulator._validation import check_range
 
 __all__ = [
     "REYNOLDS_N_THETA",
@@ -47,14 +36,20 @@ __all__ = [
     "REYNOLDS_STEP_DEG",
     "REYNOLDS_EPS_CAP",
     "ReynoldsFilm",
-    "simulate_reynolds",
 ]
+
 
 #: Default FD grid: circumferential nodes and axial intervals over the full length.
 REYNOLDS_N_THETA = 64
+
+
 REYNOLDS_N_Z = 16
+
+
 #: Default crank-angle step of the RK4 integration and of the output [deg].
 REYNOLDS_STEP_DEG = 5.0
+
+
 #: Stage points are evaluated at most at this eccentricity ratio (the FD operator needs
 #: h > 0 at every node; beyond it the asperities carry the load anyway).
 REYNOLDS_EPS_CAP = 1.0 - 1e-4
@@ -232,7 +227,7 @@ class ReynoldsFilm:
 def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
     """Periodic mobility orbit with the FD film, RK4 in table index (as
     :func:`simulator.dynamics.mobility_orbit`, one substep)."""
-    from .dynamics import _asperity
+    from simulator.bearing.contact import _asperity
 
     n = fx.shape[0]
     c = film.c
@@ -288,102 +283,3 @@ def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
     rate(float(n), ex, ey)
     E[n, 2:4] = vg
     return E, iters, calls
-
-
-def simulate_reynolds(
-    op: OperatingPoint,
-    params: SimulationParams,
-    ncyc: int,
-    *,
-    n_theta: int = REYNOLDS_N_THETA,
-    n_z: int = REYNOLDS_N_Z,
-    step_deg: float = REYNOLDS_STEP_DEG,
-    initial_state: np.ndarray | None = None,
-):
-    """One engine cycle with the FD Reynolds film in the loop (mobility dynamics).
-
-    Parameters
-    ----------
-    op, params : OperatingPoint, SimulationParams
-        As :func:`simulator.cycle.simulate`; ``params.options.dynamics`` must be
-        ``"mobility"``.
-    ncyc : int
-        Cycles integrated (warm-up plus the reported one).
-    n_theta, n_z : int
-        FD grid (see :class:`ReynoldsFilm`).
-    step_deg : float
-        Crank-angle step of the rigid-engine table, the RK4 integration and the
-        output [deg]; must divide 720. (The closed-form mobility default is 2 deg,
-        ``SolverParams.mobility_points``; the FD film makes each stage about 1 ms.)
-    initial_state : ndarray, optional
-        As for :func:`~simulator.cycle.simulate`: only ``ex, ey`` (entries 1, 2) are
-        used; the centred journal otherwise.
-
-    Returns
-    -------
-    CycleResult
-        The same fields as the mobility branch of :func:`simulator.cycle.simulate`
-        (``stats`` adds the FD grid, factorizations and Newton iterations).
-    """
-    from .combustion import calibrate_pressure
-    from .cycle import CycleResult, SimulationError, _derive, _initial_speed, parameter_vector
-    from .dynamics import PI, rigid_engine_cycle
-
-    t0 = time.perf_counter()
-    if params.options.dynamics != "mobility":
-        raise ValueError(
-            "force_model='reynolds' (the FD Reynolds solver in the loop) is supported with "
-            f"dynamics='mobility' only, got dynamics={params.options.dynamics!r}; use "
-            "force_model='finite' (the FD-computed table) for the coupled dynamics"
-        )
-    ncyc = int(check_range("ncyc", ncyc, 1, 1000))
-    step_deg = check_range("step_deg", step_deg, 0.1, 30.0, unit="deg")
-    n = int(round(720.0 / step_deg))
-    if abs(n * step_deg - 720.0) > 1e-9:
-        raise ValueError(f"step_deg={step_deg} must divide 720")
-    pres = calibrate_pressure(op, params.engine, params.combustion, params.friction)
-    table = np.ascontiguousarray(pres.p)
-    P = parameter_vector(params, op)
-    bp = params.bearing
-    film = ReynoldsFilm(bp.radius, bp.length, bp.clearance, bp.viscosity, n_theta, n_z)
-    theta_end = 4.0 * math.pi * ncyc
-    theta_out = np.linspace(theta_end - 4.0 * math.pi, theta_end, n + 1)
-    w0 = _initial_speed(P, table, op.omega)
-    T, _ = rigid_engine_cycle(0.0, w0, 0.0, n, P, table)
-    scale = P[PI["film_scale"]]
-    wbar = 0.5 * (-T[:n, 1] - T[:n, 5])
-    dtdk = (4.0 * math.pi / n) / T[:n, 1]
-    e0 = (0.0, 0.0) if initial_state is None else np.asarray(initial_state, float)[1:3]
-    E, iters, calls = _orbit(film, -T[:n, 3] / scale, -T[:n, 4] / scale, wbar, dtdk, ncyc, P, e0)
-    w, z, t = T[:, 1], T[:, 7], T[:, 6] + (ncyc - 1) * T[-1, 6]
-    ex, ey = E[:, 0], E[:, 1]
-    wb = np.concatenate((wbar, wbar[:1]))
-    dex = E[:, 2] - wb * ey
-    dey = E[:, 3] + wb * ex
-    rigid = (-T[:, 3], -T[:, 4], T[:, 5])
-    res = _derive(theta_out, w, ex, ey, dex, dey, z, t, P, table, params, rigid)
-    for name in ("fx", "fy", "hmin", "crank_speed"):
-        if not np.all(np.isfinite(res[name])):
-            raise SimulationError(f"non-finite {name} in the simulated cycle")
-    s0 = np.array([w[0], ex[0], ey[0], dex[0], dey[0], z[0], t[0]])
-    s1 = np.array([w[-1], ex[-1], ey[-1], dex[-1], dey[-1], z[-1], t[-1]])
-    stats = {
-        "steps": int(ncyc * n),
-        "rejected": 0,
-        "fd_grid": (film.n_theta, film.n_z),
-        "factorizations": int(film.n_factorizations),
-        "newton_iterations": int(iters),
-        "stage_solves": int(calls),
-    }
-    return CycleResult(
-        **res,
-        op=op,
-        params=params,
-        pressure=pres,
-        h_min_fine=math.inf,
-        h_min_fine_deg=0.0,
-        state_start=s0,
-        state_end=s1,
-        stats=stats,
-        wall_s=time.perf_counter() - t0,
-    )

@@ -29,7 +29,7 @@ import scipy.fft as sfft
 from numba import njit
 
 from simulator._validation import check_range
-from simulator.envelope import (
+from simulator.vibration.envelope import (
     _band_bins,
     _band_rms_from_spectrum,
     _check_band,
@@ -49,14 +49,18 @@ __all__ = [
     "feature_quality",
 ]
 
+
 FIXED_BANDS_HZ = ((800.0, 1600.0), (1600.0, 3200.0), (3200.0, 6400.0), (6400.0, 12800.0))
 """Fixed octave bands over the synthesised modal range, for ``band_rms_*`` [Hz]."""
+
 
 SES_ORDERS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 """Crank orders at which the squared envelope spectrum is reported [-]."""
 
+
 CYLINDER_WINDOW_DEG = (-30.0, 150.0)
 """Each cylinder's crank-angle window relative to its firing TDC [deg]."""
+
 
 N_CYL = 4
 
@@ -86,6 +90,7 @@ FEATURE_NAMES: tuple[str, ...] = (
 )
 """Feature names, in vector order (stable)."""
 
+
 FEATURE_UNITS: dict[str, str] = {
     "rms": "m/s^2",
     "peak": "m/s^2",
@@ -106,6 +111,7 @@ FEATURE_UNITS: dict[str, str] = {
     "load_nm": "N m",
 }
 """Unit of each feature; ``-`` is dimensionless."""
+
 
 _EPS = 1e-30
 

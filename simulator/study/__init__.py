@@ -1,0 +1,2 @@
+"""The seed paper's 27-condition study (Table III): conditions, the parallel run, figures
+and the Markdown report."""
