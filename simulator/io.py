@@ -67,16 +67,24 @@ _CODE_DIGEST: dict = {}
 
 
 def code_digest(*extra_files) -> str:
-    """SHA-256 over the ``simulator`` package's sources and data (``*.py``, ``*.npz``)
-    and any ``extra_files``: the key under which long jobs cache results, so that a
-    change of the physics code never reuses a stale result (cached per process)."""
+    """SHA-256 over the ``simulator`` package's sources and data (``*.py``, ``*.npz``,
+    subpackages included, each under its path relative to the package) and any
+    ``extra_files``: the key under which long jobs cache results, so that a change of
+    the physics code never reuses a stale result (cached per process)."""
     key = tuple(os.path.abspath(f) for f in extra_files)
     if key not in _CODE_DIGEST:
         import hashlib
 
         h = hashlib.sha256()
         root = os.path.dirname(os.path.abspath(__file__))
-        for f in sorted(f for f in os.listdir(root) if f.endswith((".py", ".npz"))):
+        files = []
+        for d, dirs, names in os.walk(root):
+            dirs[:] = [x for x in dirs if x != "__pycache__"]
+            rel = os.path.relpath(d, root)
+            files += [
+                os.path.normpath(os.path.join(rel, f)) for f in names if f.endswith((".py", ".npz"))
+            ]
+        for f in sorted(files):
             with open(os.path.join(root, f), "rb") as fh:
                 h.update(f.encode() + fh.read())
         for path in key:
