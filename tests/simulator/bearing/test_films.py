@@ -15,14 +15,23 @@ import pytest
 from scipy.integrate import IntegrationWarning
 from scipy.integrate import quad as _quad
 
-from simulator import films
 from simulator.bearing.film_closed_form import (
     EPS_MAX,
+    _long_arc,
+    _long_n,
+    _long_pressure_nd,
     long_squeeze_force,
     paper_long_force,
     short_squeeze_force,
 )
-from simulator.bearing.film_finite_table import finite_squeeze_force
+from simulator.bearing.film_finite_table import (
+    _FINITE_TABLE_SHA256,
+    FINITE_TABLE_PATH,
+    _finite_grid_factor,
+    _load_finite_table,
+    _table_digest,
+    finite_squeeze_force,
+)
 from simulator.bearing.films import MODEL_IDS, film_force, pressure_field, squeeze_force
 from simulator.bearing.reynolds import solve_reynolds
 
@@ -72,11 +81,11 @@ def _long_quad(ex, ey, vx, vy, R, L, c, mu):
     """-R L int p_+ n dtheta with p the full-Sommerfeld pressure, by quadrature."""
     eps = math.hypot(ex, ey) / c
     cp, sp, vr, vt = _frame(ex, ey, vx, vy)
-    a, b, kind = films._long_arc.py_func(eps, vr, vt)
+    a, b, kind = _long_arc.py_func(eps, vr, vt)
     pts = sorted({(x + math.pi) % (2 * math.pi) - math.pi for x in (0.0, a, b)})
 
     def g(s, k):
-        p = max(films._long_pressure_nd.py_func(eps, vr, vt, s), 0.0)
+        p = max(_long_pressure_nd.py_func(eps, vr, vt, s), 0.0)
         return p * (math.cos(s) if k == 0 else math.sin(s))
 
     fr, ft = (
@@ -174,13 +183,13 @@ def test_long_positive_arc_is_found():
     for eps in (1e-6, 0.05, 0.3, 0.7, 0.95, 0.999999):
         for d in np.linspace(-np.pi, np.pi, 73)[:-1] + 1e-3:
             vr, vt = math.cos(d), math.sin(d)
-            n = np.array([films._long_n.py_func(eps, vr, vt, x)[0] for x in psi])
+            n = np.array([_long_n.py_func(eps, vr, vt, x)[0] for x in psi])
             assert np.count_nonzero(np.sign(n) != np.sign(np.roll(n, 1))) == 2
-            a, b, kind = films._long_arc(eps, vr, vt)
+            a, b, kind = _long_arc(eps, vr, vt)
             assert kind == 1 and 0 < b - a < 2 * np.pi
             for x in (a, b):
-                assert abs(films._long_n.py_func(eps, vr, vt, x)[0]) < 1e-12
-            assert films._long_n.py_func(eps, vr, vt, 0.5 * (a + b))[0] > 0
+                assert abs(_long_n.py_func(eps, vr, vt, x)[0]) < 1e-12
+            assert _long_n.py_func(eps, vr, vt, 0.5 * (a + b))[0] > 0
 
 
 @pytest.mark.parametrize("eps", [0.9999, 1 - 1e-6])
@@ -460,7 +469,7 @@ def test_finite_matches_fd_solver(ld):
 def _fd_converged(ex, ey, vx, vy, L_):
     """FD force Richardson-extrapolated from (256 m, 32) and (512 m, 64), m the
     table's theta refinement for this eccentricity (pressure peak ~sqrt(1 - eps))."""
-    m = films._finite_grid_factor(math.hypot(ex, ey) / C)
+    m = _finite_grid_factor(math.hypot(ex, ey) / C)
     fr = [
         solve_reynolds(ex, ey, vx, vy, 0.0, 0.0, R, L_, C, MU, n_theta=m * nt, n_z=nz)
         for nt, nz in ((256, 32), (512, 64))
@@ -549,9 +558,9 @@ def test_finite_table_file_is_small_and_checked():
     """The shipped table is < 2 MB and matches the recorded digest."""
     import os
 
-    assert os.path.getsize(films.FINITE_TABLE_PATH) < 2_000_000
-    a, b = films._load_finite_table()
-    assert films._table_digest(a, b) == films._FINITE_TABLE_SHA256
+    assert os.path.getsize(FINITE_TABLE_PATH) < 2_000_000
+    a, b = _load_finite_table()
+    assert _table_digest(a, b) == _FINITE_TABLE_SHA256
 
 
 # --------------------------------------------------------------------------

@@ -9,14 +9,24 @@ import math
 import numpy as np
 import pytest
 
-from simulator import dynamics as D
-from simulator.bearing.contact import asperity_force_gt
+from simulator.bearing.contact import _asperity_d, asperity_force_gt
 from simulator.bearing.film_jacobians import squeeze_force_jac, squeeze_force_jac_r
 from simulator.bearing.films import squeeze_force
+from simulator.dynamics.coupled import (
+    _coupled_jac,
+    _film_linearization,
+    _journal_kin,
+    _rhs_ctx,
+    coupled_rhs,
+    journal_film_array,
+)
 from simulator.dynamics.cycle import simulate
 from simulator.dynamics.param_vector import parameter_vector
 from simulator.dynamics.reference import reference_cycle
+from simulator.dynamics.rodas import _rodas_matrix, _rodas_solve
 from simulator.engine.combustion import calibrate_pressure
+from simulator.engine.crank import tdc_cos_sin, theta_context_d
+from simulator.layout import N_P
 from simulator.params import OperatingPoint, default_preset, paper_preset
 
 
@@ -211,18 +221,18 @@ def test_asperity_derivative_matches_wear_module():
         hm, ph = rng.uniform(-2.5, 6.2) * sig, rng.uniform(-math.pi, math.pi)
         e = c - hm
         ex, ey = e * math.cos(ph), e * math.sin(ph)
-        a = asperity_force_gt(ex, ey, c, P[8], P[9], P[D.N_P :])
-        b = D._asperity_d(ex, ey, P)
+        a = asperity_force_gt(ex, ey, c, P[8], P[9], P[N_P:])
+        b = _asperity_d(ex, ey, P)
         assert a == b[:2]
         d = 1e-5 * sig
         fp = math.hypot(
             *asperity_force_gt(
-                (e + d) * math.cos(ph), (e + d) * math.sin(ph), c, P[8], P[9], P[D.N_P :]
+                (e + d) * math.cos(ph), (e + d) * math.sin(ph), c, P[8], P[9], P[N_P:]
             )
         )
         fm = math.hypot(
             *asperity_force_gt(
-                (e - d) * math.cos(ph), (e - d) * math.sin(ph), c, P[8], P[9], P[D.N_P :]
+                (e - d) * math.cos(ph), (e - d) * math.sin(ph), c, P[8], P[9], P[N_P:]
             )
         )
         if fp > 0 and fm > 0:
@@ -249,46 +259,46 @@ def test_coupled_jacobian_and_solve(fm, c):
     dense solve of I/(gamma h) - J to 1e-12."""
     op, p, table, P = _coupled_setup(fm, c)
     r = simulate(op, p)
-    cs = D.tdc_cos_sin(P)
+    cs = tdc_cos_sin(P)
     tol = 1e-4 if fm == "long" else 1e-6
     sc = np.array([op.omega, c, c, c * op.omega, c * op.omega, 1.0, 1.0])
     out, f1, f2 = np.empty(7), np.empty(7), np.empty(7)
     for k in range(3, 1441, 97):
         th = math.radians(r.crank_deg[k]) + 1e-3
         y = np.array([r.crank_speed[k], r.ex[k], r.ey[k], r.dex[k], r.dey[k], 0.01, 0.0])
-        ctx, dctx = D.theta_context_d(th, P, table, cs)
+        ctx, dctx = theta_context_d(th, P, table, cs)
         f0 = np.empty(7)
-        D._rhs_ctx(ctx, y, P, f0)
-        D.coupled_rhs(th, y, P, table, out)
+        _rhs_ctx(ctx, y, P, f0)
+        coupled_rhs(th, y, P, table, out)
         np.testing.assert_allclose(f0, out, rtol=1e-12, atol=1e-12 * np.abs(out).max())
-        xb, vxb, vsx, vsy = D._journal_kin(ctx, y, P)
+        xb, vxb, vsx, vsy = _journal_kin(ctx, y, P)
         lin = np.zeros(14)
-        D._film_linearization(y, vsx, vsy, P, lin)
+        _film_linearization(y, vsx, vsy, P, lin)
         Jm, fth = np.zeros((7, 7)), np.zeros(7)
-        D._coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth)
+        _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth)
         Jfd = np.zeros((7, 7))
         for j in range(6):
             d = 1e-7 * max(abs(y[j]), sc[j])
             yp, ym = y.copy(), y.copy()
             yp[j] += d
             ym[j] -= d
-            D.coupled_rhs(th, yp, P, table, f1)
-            D.coupled_rhs(th, ym, P, table, f2)
+            coupled_rhs(th, yp, P, table, f1)
+            coupled_rhs(th, ym, P, table, f2)
             Jfd[:, j] = (f1 - f2) / (2 * d)
         for i in (0, 3, 4):
             ref = np.abs(Jfd[i] * sc).max()
             assert np.abs((Jm[i] - Jfd[i]) * sc).max() <= tol * ref
         np.testing.assert_allclose(Jm[[1, 2, 5, 6]], Jfd[[1, 2, 5, 6]], rtol=1e-6, atol=1e-9)
-        D.coupled_rhs(th + 1e-7, y, P, table, f1)
-        D.coupled_rhs(th - 1e-7, y, P, table, f2)
+        coupled_rhs(th + 1e-7, y, P, table, f1)
+        coupled_rhs(th - 1e-7, y, P, table, f2)
         ft = (f1 - f2) / 2e-7
         assert np.abs(fth - ft)[[0, 3, 4]].max() <= 10 * tol * np.abs(ft)[[0, 3, 4]].max()
         hs = 1e-3
         S, piv, rr = np.empty((3, 3)), np.empty(3, dtype=np.int64), np.empty(3)
-        assert D._rodas_matrix(Jm, 0.5 * hs, S, piv)
+        assert _rodas_matrix(Jm, 0.5 * hs, S, piv)
         b = np.random.default_rng(k).normal(size=7)
         x = b.copy()
-        D._rodas_solve(Jm, 0.5 * hs, S, piv, x, rr)
+        _rodas_solve(Jm, 0.5 * hs, S, piv, x, rr)
         xd = np.linalg.solve(np.eye(7) / (0.5 * hs) - Jm, b)
         np.testing.assert_allclose(x, xd, rtol=1e-12, atol=1e-12 * np.abs(xd).max())
 
@@ -299,7 +309,7 @@ def test_coupled_forces_are_the_film_at_the_samples(worst_short):
     r = worst_short
     P = parameter_vector(r.params, r.op)
     fx, fy = np.empty(r.ex.size), np.empty(r.ex.size)
-    D.journal_film_array(r.ex, r.ey, r.dex, r.dey, -r.crank_speed, -r.rod_speed, P, fx, fy)
+    journal_film_array(r.ex, r.ey, r.dex, r.dey, -r.crank_speed, -r.rod_speed, P, fx, fy)
     assert np.array_equal(fx, r.fx) and np.array_equal(fy, r.fy)
 
 

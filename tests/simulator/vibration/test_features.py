@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import gamma
 
-from simulator import features as F
+from simulator.vibration import features as F
 
 FS = 51200.0
 N = 2**15

@@ -6,19 +6,20 @@ import numpy as np
 import pytest
 import scipy.fft as sfft
 
-from simulator import vibration as V
 from simulator.vibration.features import envelope_features
+from simulator.vibration.structure import PATHS, MaskerParams, Structure
+from simulator.vibration.synthesis import VibrationInputs, example_inputs, synthesize
 
 FS = 51200.0
 
 
 @pytest.fixture(scope="module")
 def inputs():
-    return V.example_inputs(3000.0, 80.0, clearance_ratio=1.0)
+    return example_inputs(3000.0, 80.0, clearance_ratio=1.0)
 
 
 def _one_mode(f_hz=2000.0, zeta=0.02):
-    return V.Structure(freq_hz=[f_hz], zeta=[zeta], residues=np.ones((len(V.PATHS), 1)))
+    return Structure(freq_hz=[f_hz], zeta=[zeta], residues=np.ones((len(PATHS), 1)))
 
 
 def test_single_mode_accelerance_peak_and_half_power_bandwidth():
@@ -40,12 +41,12 @@ def test_impulse_invariant_frf_matches_analytic_below_quarter_fs():
     # Impulse invariance aliases the modes' 1/f tails; with Jackson's (2000) t = 0 correction the
     # error below fs/4 for the nominal structure (modes <= 12 kHz, zeta 1.5-4 %) is < 1.6 % of the
     # path's peak |H| (measured); tolerance 2.5 % of the peak.
-    s = V.Structure.nominal()
+    s = Structure.nominal()
     f = np.linspace(10.0, FS / 4, 3000)
-    for p in range(len(V.PATHS)):
+    for p in range(len(PATHS)):
         ha = s.accelerance(f, p)
         hd = s.impulse_invariant_frf(f, FS, p)
-        assert np.max(np.abs(hd - ha)) < 0.025 * np.max(np.abs(ha)), V.PATHS[p]
+        assert np.max(np.abs(hd - ha)) < 0.025 * np.max(np.abs(ha)), PATHS[p]
 
 
 def test_fft_filter_matches_time_domain_biquad_twin():
@@ -55,10 +56,10 @@ def test_fft_filter_matches_time_domain_biquad_twin():
     # within the FRF discretisation error. White forcing up to fs/4 weights the band where that
     # error is largest (up to 1.6 % of peak |H|, previous test): measured 3.1 % of the response
     # RMS; tolerance 5 %.
-    s = V.Structure.nominal()
+    s = Structure.nominal()
     rng = np.random.default_rng(0)
     m = 2**14
-    spec = rng.standard_normal((len(V.PATHS), m // 2 + 1)) * (np.arange(m // 2 + 1) < m // 4)
+    spec = rng.standard_normal((len(PATHS), m // 2 + 1)) * (np.arange(m // 2 + 1) < m // 4)
     forces = sfft.irfft(spec * 100.0, m, axis=1)
     x_fft = sfft.irfft((s.frf_bins(m, FS) * sfft.rfft(forces, axis=1)).sum(axis=0), m)
     x_td = s.filter_time_domain(np.concatenate([forces, forces], axis=1), FS)[m:]
@@ -66,14 +67,14 @@ def test_fft_filter_matches_time_domain_biquad_twin():
 
 
 def test_nominal_is_fixed_and_samples_differ_per_unit():
-    a, b = V.Structure.nominal(), V.Structure.nominal()
+    a, b = Structure.nominal(), Structure.nominal()
     np.testing.assert_array_equal(a.residues, b.residues)
     assert 8 <= a.n_modes <= 15
     assert a.freq_hz.min() >= 800.0 and a.freq_hz.max() <= 12000.0
     assert np.all((a.zeta >= 0.01) & (a.zeta <= 0.05))
-    u1 = V.Structure.sample(np.random.default_rng(1))
-    u1b = V.Structure.sample(np.random.default_rng(1))
-    u2 = V.Structure.sample(np.random.default_rng(2))
+    u1 = Structure.sample(np.random.default_rng(1))
+    u1b = Structure.sample(np.random.default_rng(1))
+    u2 = Structure.sample(np.random.default_rng(2))
     np.testing.assert_array_equal(u1.freq_hz, u1b.freq_hz)
     assert not np.allclose(u1.freq_hz, u2.freq_hz)
     spread = np.std(u1.cylinder_gain)
@@ -82,12 +83,12 @@ def test_nominal_is_fixed_and_samples_differ_per_unit():
 
 def test_validation_names_parameter():
     with pytest.raises(ValueError, match="zeta"):
-        V.Structure(freq_hz=[1000.0], zeta=[0.5], residues=np.ones((len(V.PATHS), 1)))
+        Structure(freq_hz=[1000.0], zeta=[0.5], residues=np.ones((len(PATHS), 1)))
     with pytest.raises(ValueError, match="snr_db"):
-        V.MaskerParams(snr_db=-3.0)
+        MaskerParams(snr_db=-3.0)
     with pytest.raises(ValueError, match="crank_speed"):
-        inp = V.example_inputs()
-        V.VibrationInputs(
+        inp = example_inputs()
+        VibrationInputs(
             inp.crank_rad,
             inp.time_s,
             inp.bearing_fx,
@@ -99,10 +100,10 @@ def test_validation_names_parameter():
 
 
 def test_synthesis_is_seed_deterministic_and_seeds_differ(inputs):
-    s = V.Structure.nominal()
-    a = V.synthesize(inputs, s, np.random.default_rng(7))
-    b = V.synthesize(inputs, s, np.random.default_rng(7))
-    c = V.synthesize(inputs, s, np.random.default_rng(8))
+    s = Structure.nominal()
+    a = synthesize(inputs, s, np.random.default_rng(7))
+    b = synthesize(inputs, s, np.random.default_rng(7))
+    c = synthesize(inputs, s, np.random.default_rng(8))
     assert np.array_equal(a.x, b.x) and np.array_equal(a.crank_angle_rad, b.crank_angle_rad)
     assert not np.allclose(a.x, c.x)
     assert np.all(np.isfinite(a.x))
@@ -111,7 +112,7 @@ def test_synthesis_is_seed_deterministic_and_seeds_differ(inputs):
 def test_record_holds_whole_cycles_with_monotonic_tacho(inputs):
     # 16 cycles at 3000 rpm = 0.64 s = 32768 samples; the length is the next 5-smooth size
     # (speed scaled by < 0.5 %), the tacho rises monotonically to just below 16 * 4 pi.
-    sig = V.synthesize(inputs, V.Structure.nominal(), np.random.default_rng(0), n_cycles=16)
+    sig = synthesize(inputs, Structure.nominal(), np.random.default_rng(0), n_cycles=16)
     assert sig.x.size == sfft.next_fast_len(sig.x.size, real=True)
     assert abs(sig.x.size / 32768 - 1) < 0.01
     assert np.all(np.diff(sig.crank_angle_rad) > 0)
@@ -123,18 +124,18 @@ def test_record_holds_whole_cycles_with_monotonic_tacho(inputs):
 def test_noise_level_follows_snr_definition(inputs):
     # noise RMS = RMS(maskers) * 10^(-SNR/20); the residual x - bearing - maskers is that noise.
     # Std estimate of 32768 Gaussian samples has relative std 1/sqrt(2 n) = 0.4 %: tolerance 2 %.
-    mk = V.MaskerParams(snr_db=12.0)
-    sig = V.synthesize(
-        inputs, V.Structure.nominal(), np.random.default_rng(3), maskers=mk, return_components=True
+    mk = MaskerParams(snr_db=12.0)
+    sig = synthesize(
+        inputs, Structure.nominal(), np.random.default_rng(3), maskers=mk, return_components=True
     )
     c = sig.components
     assert sig.noise_rms == pytest.approx(np.std(c["maskers"]) * 10 ** (-12 / 20), rel=1e-6)
     assert np.std(sig.x - c["bearing"] - c["maskers"]) == pytest.approx(sig.noise_rms, rel=0.02)
-    off = V.synthesize(
+    off = synthesize(
         inputs,
-        V.Structure.nominal(),
+        Structure.nominal(),
         np.random.default_rng(3),
-        maskers=V.MaskerParams(bearing_gain=0.0),
+        maskers=MaskerParams(bearing_gain=0.0),
         return_components=True,
     )
     assert np.max(np.abs(off.components["bearing"])) == 0.0
@@ -147,9 +148,7 @@ def test_noise_drawn_in_frequency_domain_is_white_gaussian(inputs):
     within 4 s / sqrt(m), kurtosis 3 within 0.1 (std of the estimator sqrt(24 / m) =
     0.027), lag-1 autocorrelation within 4 / sqrt(m) of 0; and the signal's ``spectrum``
     is rfft(x) to rounding."""
-    sig = V.synthesize(
-        inputs, V.Structure.nominal(), np.random.default_rng(11), return_components=True
-    )
+    sig = synthesize(inputs, Structure.nominal(), np.random.default_rng(11), return_components=True)
     r = sig.x - sig.components["bearing"] - sig.components["maskers"]
     m, s = r.size, sig.noise_rms
     assert np.std(r) == pytest.approx(s, rel=0.02)
@@ -168,8 +167,8 @@ def test_sharper_bearing_force_raises_knock_ratio():
     # pulse is not calibrated: bearing_gain is pinned to 1 (the calibrated default, 0.06, is
     # for the engine simulator's forces; docs/vibration.md) and the pre-calibration masker
     # levels are kept, so that this checks the pipeline, not the calibration.
-    s = V.Structure.nominal()
-    mk = V.MaskerParams(
+    s = Structure.nominal()
+    mk = MaskerParams(
         bearing_gain=1.0,
         snr_db=15.0,
         burst_fraction=0.01,
@@ -178,8 +177,8 @@ def test_sharper_bearing_force_raises_knock_ratio():
     )
     out = {}
     for cr in (1.0, 4.0):
-        inp = V.example_inputs(3000.0, 80.0, clearance_ratio=cr)
-        sig = V.synthesize(inp, s, np.random.default_rng(11), maskers=mk)
+        inp = example_inputs(3000.0, 80.0, clearance_ratio=cr)
+        sig = synthesize(inp, s, np.random.default_rng(11), maskers=mk)
         f = envelope_features(
             sig.x,
             sig.fs,

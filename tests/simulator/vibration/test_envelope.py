@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from simulator import envelope as E
+from simulator.vibration import envelope as E
 
 FS = 51200.0
 N = 2**15  # bin spacing FS / N = 1.5625 Hz: every test tone below sits exactly on a bin

@@ -13,19 +13,29 @@ import math
 import numpy as np
 import pytest
 
-from simulator import monitoring as M
 from simulator.dynamics.cycle import simulate
 from simulator.params import EngineParams, OperatingPoint, default_preset, paper_preset
 from simulator.vibration.features import FEATURE_NAMES
+from simulator.vibration.monitoring import (
+    NOMINAL_BAND_HZ,
+    VIBRATION_POINTS_PER_CYCLE,
+    cylinder_order,
+    knock_indicator,
+    knock_ratios,
+    knock_table,
+    observe,
+    rigid_joint_result,
+    select_band,
+    vibration_inputs,
+)
+from simulator.vibration.report import run_vibration
 from simulator.vibration.structure import Structure
 from simulator.vibration.synthesis import VibrationSignal
 
 
 def _sim(rpm, load, c_um, preset=default_preset):
     # the knock paths' resolution (monitoring.VIBRATION_POINTS_PER_CYCLE)
-    p = preset(
-        bearing__clearance=c_um * 1e-6, solver__points_per_cycle=M.VIBRATION_POINTS_PER_CYCLE
-    )
+    p = preset(bearing__clearance=c_um * 1e-6, solver__points_per_cycle=VIBRATION_POINTS_PER_CYCLE)
     return simulate(OperatingPoint(rpm, load), p)
 
 
@@ -49,8 +59,8 @@ def nominal():
 def test_cylinder_order_monitored_first_then_firing_order():
     # firing order 1-3-4-2, cylinder 2 monitored (seed): 2 fires at 0, then 1, 3, 4 at 180 deg
     # steps in the monitored cylinder's crank angle
-    assert M.cylinder_order(EngineParams()) == ((2, 1, 3, 4), (0.0, 180.0, 360.0, 540.0))
-    assert M.cylinder_order(EngineParams(monitored_cylinder=4)) == (
+    assert cylinder_order(EngineParams()) == ((2, 1, 3, 4), (0.0, 180.0, 360.0, 540.0))
+    assert cylinder_order(EngineParams(monitored_cylinder=4)) == (
         (4, 2, 1, 3),
         (0.0, 180.0, 360.0, 540.0),
     )
@@ -58,7 +68,7 @@ def test_cylinder_order_monitored_first_then_firing_order():
 
 def test_vibration_inputs_drop_the_endpoint_and_keep_the_cycle(cycle_3000):
     r = cycle_3000
-    inp = M.vibration_inputs(r)
+    inp = vibration_inputs(r)
     n = r.crank_deg.size - 1
     assert inp.n == n == 1440
     np.testing.assert_allclose(np.degrees(inp.crank_rad), r.crank_deg[:-1], atol=1e-9)
@@ -78,7 +88,7 @@ def test_vibration_inputs_drop_the_endpoint_and_keep_the_cycle(cycle_3000):
 
 def test_gas_rows_sit_at_each_cylinders_firing_tdc(cycle_3000):
     r = cycle_3000
-    inp = M.vibration_inputs(r)
+    inp = vibration_inputs(r)
     tab = r.pressure.p
     assert inp.cylinder_tdc_rad == pytest.approx((0.0, math.pi, 2 * math.pi, 3 * math.pi))
     # row 0 is the monitored cylinder: the simulator's own gas_pressure output (same table,
@@ -99,54 +109,52 @@ def test_gas_rows_sit_at_each_cylinders_firing_tdc(cycle_3000):
 # --------------------------------------------------------------------------- observation
 def test_observe_same_seed_is_bit_identical(knock_3000, nominal):
     r = knock_3000
-    f1, s1 = M.observe(
-        r, nominal, np.random.default_rng(5), band=M.NOMINAL_BAND_HZ, return_signal=True
-    )
-    f2 = M.observe(r, nominal, np.random.default_rng(5), band=M.NOMINAL_BAND_HZ)
-    f3 = M.observe(r, nominal, np.random.default_rng(6), band=M.NOMINAL_BAND_HZ)
+    f1, s1 = observe(r, nominal, np.random.default_rng(5), band=NOMINAL_BAND_HZ, return_signal=True)
+    f2 = observe(r, nominal, np.random.default_rng(5), band=NOMINAL_BAND_HZ)
+    f3 = observe(r, nominal, np.random.default_rng(6), band=NOMINAL_BAND_HZ)
     assert tuple(f1) == FEATURE_NAMES
     assert f1 == f2
     assert f1 != f3
     assert all(np.isfinite(v) for v in f1.values())
     assert (f1["speed_rpm"], f1["load_nm"]) == (3000.0, 80.0)
     assert isinstance(s1, VibrationSignal) and s1.n_cycles == 16 and s1.fs == 51200.0
-    assert M.knock_indicator(r, seeds=(5,), structure=nominal) == f1["knock_ratio"]
+    assert knock_indicator(r, seeds=(5,), structure=nominal) == f1["knock_ratio"]
 
 
 def test_select_band_reproduces_the_nominal_band(nominal):
     # NOMINAL_BAND_HZ is documented as the nominal unit's healthy-baseline kurtogram pick
     # (default preset, 3000 rpm / 80 N m, 100 um, 4 records, rng seed 0): keep it honest.
-    sel = M.select_band(nominal, np.random.default_rng(0))
+    sel = select_band(nominal, np.random.default_rng(0))
     assert sel.method == "kurtogram"
-    assert sel.band_hz == pytest.approx(M.NOMINAL_BAND_HZ)
+    assert sel.band_hz == pytest.approx(NOMINAL_BAND_HZ)
     assert sel.band_hz[0] >= sel.info["f_min_hz"]
     assert sel.info["clearance_um"] == pytest.approx(100.0)
     assert sel.kurtogram.best_band == sel.band_hz
     # the selection object is accepted as a band
-    f = M.observe(_sim(3000, 80, 100), nominal, np.random.default_rng(0), band=sel)
+    f = observe(_sim(3000, 80, 100), nominal, np.random.default_rng(0), band=sel)
     assert np.isfinite(f["knock_ratio"])
 
 
 def test_modal_band_is_one_mode_wide(nominal):
     # default: the mode of largest bearing-path residue (nominal: 2.2 kHz), +/- max(5 zeta f,
     # 200 Hz), not merged with its neighbours
-    sel = M.select_band(nominal, None, method="modal")
+    sel = select_band(nominal, None, method="modal")
     f = sel.info["mode_hz"]
     k = int(np.argmin(np.abs(nominal.freq_hz - f)))
     hw = max(5 * nominal.zeta[k] * f, 200.0)
     assert sel.band_hz == pytest.approx((f - hw, f + hw))
-    sel0 = M.select_band(nominal, None, method="modal", mode=0)
+    sel0 = select_band(nominal, None, method="modal", mode=0)
     assert sel0.info["mode_hz"] == pytest.approx(nominal.freq_hz.min())
     with pytest.raises(ValueError, match="method"):
-        M.select_band(nominal, None, method="best")
+        select_band(nominal, None, method="best")
 
 
 def test_run_vibration_writes_json_and_figure(tmp_path):
     jp, pp = tmp_path / "vib.json", tmp_path / "vib.png"
-    out = M.run_vibration(3000, 80, 400, cycles=8, seed=3, json_path=jp, plot_path=pp)
+    out = run_vibration(3000, 80, 400, cycles=8, seed=3, json_path=jp, plot_path=pp)
     data = json.loads(jp.read_text())
     assert set(data["features"]) == set(FEATURE_NAMES)
-    assert data["band_hz"] == list(M.NOMINAL_BAND_HZ)
+    assert data["band_hz"] == list(NOMINAL_BAND_HZ)
     assert data["seed"] == 3 and data["n_cycles"] == 8
     assert data["operating_point"] == {"speed_rpm": 3000.0, "load_nm": 80.0, "clearance_um": 400.0}
     assert all(k in data["units"] for k in FEATURE_NAMES)
@@ -164,9 +172,9 @@ def test_knock_indicator_normal_is_floor_and_4x_is_clear_at_3000_rpm():
     # film-force event at 3000 rpm). 4x must be clear: > floor + 10 sigma and > 3 (measured
     # 9.2, +51 sigma).
     op = OperatingPoint(3000, 80)
-    floor = M.knock_ratios(M.rigid_joint_result(op))
-    normal = M.knock_indicator(_sim(3000, 80, 100))
-    worn = M.knock_indicator(_sim(3000, 80, 400))
+    floor = knock_ratios(rigid_joint_result(op))
+    normal = knock_indicator(_sim(3000, 80, 100))
+    worn = knock_indicator(_sim(3000, 80, 400))
     sigma = floor.std()
     assert abs(normal - floor.mean()) < sigma
     assert worn > floor.mean() + 10 * sigma
@@ -177,7 +185,7 @@ def test_knock_indicator_normal_is_floor_and_4x_is_clear_at_3000_rpm():
 def test_knock_indicator_trend_matrix():
     # The calibration targets of docs/vibration.md over the whole matrix (default preset, 8
     # seeds, nominal unit and band). sigma(op) = single-record std of the rigid-joint floor.
-    rows = M.knock_table("default")
+    rows = knock_table("default")
     t = {(r["speed_rpm"], r["load_nm"], r["clearance_um"]): r for r in rows}
 
     def m(n, q, c):
@@ -221,8 +229,8 @@ def test_knock_indicator_paper_preset_is_weaker_but_ordered():
     # The paper preset's long-bearing film cushions the crossing more: 4x is detectable only at
     # 3000 rpm (measured +3.5 sigma at 80 N m), normal clearance stays at the floor (+0.0).
     op = OperatingPoint(3000, 80)
-    floor = M.knock_ratios(M.rigid_joint_result(op, paper_preset()))
-    normal = M.knock_indicator(_sim(3000, 80, 100, paper_preset))
-    worn = M.knock_indicator(_sim(3000, 80, 400, paper_preset))
+    floor = knock_ratios(rigid_joint_result(op, paper_preset()))
+    normal = knock_indicator(_sim(3000, 80, 100, paper_preset))
+    worn = knock_indicator(_sim(3000, 80, 400, paper_preset))
     assert abs(normal - floor.mean()) < floor.std()
     assert worn > floor.mean() + 2 * floor.std()
