@@ -28,25 +28,7 @@ import numpy as np
 import scipy.special as sps
 from numba import njit
 
-from simulator.layout import (
-    BRG_C,
-    BRG_L,
-    BRG_R,
-    D_CONTACT,
-    GT_GL_N,
-    GT_GLW,
-    GT_GLX,
-    GT_HEAD,
-    GT_LEN,
-    GT_ON,
-    GT_PSCALE,
-    GT_SIGMA,
-    GT_TABLE,
-    GT_TABLE_N,
-    H_CONTACT,
-    K_CONTACT,
-    N_P,
-)
+from simulator import layout as ix
 from simulator.params import SimulationParams, SurfaceParams
 
 pass
@@ -67,7 +49,7 @@ __all__ = [
 GT_LAMBDA_MAX = 6.0
 
 
-_GT_LAM = np.linspace(0.0, GT_LAMBDA_MAX, GT_TABLE_N)
+_GT_LAM = np.linspace(0.0, GT_LAMBDA_MAX, ix.GT_TABLE_N)
 
 
 def gt_f52(lam):
@@ -94,7 +76,7 @@ _GT_SLOPE0 = float((GT_LOG_TABLE[1] - GT_LOG_TABLE[0]) / (_GT_LAM[1] - _GT_LAM[0
 
 
 # 16-point Gauss-Legendre nodes on [-1, 1]
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(GT_GL_N)
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(ix.GT_GL_N)
 
 
 @njit(cache=True)
@@ -174,12 +156,12 @@ def gt_vector(params: SimulationParams) -> np.ndarray:
 @njit(cache=True)
 def asperity_force_gt(ex, ey, c, R, L, gt):
     """:func:`asperity_force` reading its settings from a :func:`gt_vector` [N]."""
-    if gt.shape[0] < GT_HEAD or gt[GT_ON] == 0.0:
+    if gt.shape[0] < ix.GT_HEAD or gt[ix.GT_ON] == 0.0:
         return 0.0, 0.0
-    table = gt[GT_TABLE:GT_GLX]
-    glx = gt[GT_GLX:GT_GLW]
-    glw = gt[GT_GLW:GT_LEN]
-    return asperity_force(ex, ey, c, R, L, gt[GT_SIGMA], gt[GT_PSCALE], table, glx, glw)
+    table = gt[ix.GT_TABLE : ix.GT_GLX]
+    glx = gt[ix.GT_GLX : ix.GT_GLW]
+    glw = gt[ix.GT_GLW : ix.GT_LEN]
+    return asperity_force(ex, ey, c, R, L, gt[ix.GT_SIGMA], gt[ix.GT_PSCALE], table, glx, glw)
 
 
 #: Nodes of :func:`asperity_table`: log |F| at lambda_min = (c - e)/sigma = 0, 0.1, ...,
@@ -208,9 +190,9 @@ def asperity_table(c, R, L, gt):
     asperities are off or the clearance is below the table's range.
     """
     tab = np.zeros(GT_TAB_HEAD + GT_TAB_N)
-    if gt.shape[0] < GT_HEAD or gt[GT_ON] == 0.0:
+    if gt.shape[0] < ix.GT_HEAD or gt[ix.GT_ON] == 0.0:
         return tab
-    sigma = gt[GT_SIGMA]
+    sigma = gt[ix.GT_SIGMA]
     if c <= GT_LAMBDA_MAX * sigma:
         return tab  # the centred journal already touches: no table, the quadrature runs
     tab[0] = 1.0
@@ -225,7 +207,7 @@ def asperity_table(c, R, L, gt):
 def asperity_force_tab(ex, ey, c, R, L, gt, tab):
     """:func:`asperity_force_gt` through an :func:`asperity_table` of the same bearing
     (the quadrature outside the table's range) [N]."""
-    if gt.shape[0] < GT_HEAD or gt[GT_ON] == 0.0:
+    if gt.shape[0] < ix.GT_HEAD or gt[ix.GT_ON] == 0.0:
         return 0.0, 0.0
     e = math.sqrt(ex * ex + ey * ey)
     if tab[0] == 0.0 or e == 0.0:
@@ -308,17 +290,17 @@ def asperity_load(e, c, R, L, sigma, pscale, log_table, glx, glw):
 def contact_force(ex, ey, dex, dey, P):
     """Hertz / Hunt-Crossley radial contact force on the journal once h < h_contact [N]."""
     e = math.sqrt(ex * ex + ey * ey)
-    h = P[BRG_C] - e
-    if h >= P[H_CONTACT] or e == 0.0:
+    h = P[ix.BRG_C] - e
+    if h >= P[ix.H_CONTACT] or e == 0.0:
         return 0.0, 0.0
-    d = P[H_CONTACT] - h
+    d = P[ix.H_CONTACT] - h
     nx = ex / e
     ny = ey / e
     dd = dex * nx + dey * ny
-    fac = 1.0 + 1.5 * P[D_CONTACT] * dd
+    fac = 1.0 + 1.5 * P[ix.D_CONTACT] * dd
     if fac < 0.0:
         fac = 0.0
-    f = P[K_CONTACT] * d**1.5 * fac
+    f = P[ix.K_CONTACT] * d**1.5 * fac
     return -f * nx, -f * ny
 
 
@@ -326,12 +308,12 @@ def contact_force(ex, ey, dex, dey, P):
 def _asperity(ex, ey, P):
     """Greenwood-Tripp asperity force (``P[N_P:]``); zero, without evaluating the
     quadrature, where the film is thicker than the cut-off (as inside)."""
-    if P.shape[0] < N_P + GT_HEAD or P[N_P + GT_ON] == 0.0:
+    if P.shape[0] < ix.N_P + ix.GT_HEAD or P[ix.N_P + ix.GT_ON] == 0.0:
         return 0.0, 0.0
     e = math.sqrt(ex * ex + ey * ey)
-    if P[BRG_C] - e >= GT_LAMBDA_MAX * P[N_P + GT_SIGMA] or e == 0.0:
+    if P[ix.BRG_C] - e >= GT_LAMBDA_MAX * P[ix.N_P + ix.GT_SIGMA] or e == 0.0:
         return 0.0, 0.0
-    return asperity_force_gt(ex, ey, P[BRG_C], P[BRG_R], P[BRG_L], P[N_P:])
+    return asperity_force_gt(ex, ey, P[ix.BRG_C], P[ix.BRG_R], P[ix.BRG_L], P[ix.N_P :])
 
 
 @njit(cache=True)
@@ -370,17 +352,17 @@ def _asperity_d(ex, ey, P):
     dA : float
         ``d(A . e_hat)/d|e|`` [N/m] (the force is radial: ``A = -f(|e|) e_hat``).
     """
-    if P.shape[0] < N_P + GT_HEAD or P[N_P + GT_ON] == 0.0:
+    if P.shape[0] < ix.N_P + ix.GT_HEAD or P[ix.N_P + ix.GT_ON] == 0.0:
         return 0.0, 0.0, 0.0
-    c = P[BRG_C]
-    sigma = P[N_P + GT_SIGMA]
+    c = P[ix.BRG_C]
+    sigma = P[ix.N_P + ix.GT_SIGMA]
     e = math.sqrt(ex * ex + ey * ey)
     hmin = c - e
     if hmin >= GT_LAMBDA_MAX * sigma or e == 0.0:
         return 0.0, 0.0, 0.0
-    table = P[N_P + GT_TABLE : N_P + GT_GLX]
-    glx = P[N_P + GT_GLX : N_P + GT_GLW]
-    glw = P[N_P + GT_GLW : N_P + GT_LEN]
+    table = P[ix.N_P + ix.GT_TABLE : ix.N_P + ix.GT_GLX]
+    glx = P[ix.N_P + ix.GT_GLX : ix.N_P + ix.GT_GLW]
+    glw = P[ix.N_P + ix.GT_GLW : ix.N_P + ix.GT_LEN]
     cosd = (c - GT_LAMBDA_MAX * sigma) / e
     dhalf = 0.0
     if cosd < -1.0:
@@ -400,6 +382,6 @@ def _asperity_d(ex, ey, P):
             sp = math.sin(psi)
             dpsi = glx[k] * dhalf
             ds += glw[k] * (dF * (-cp + e * sp * dpsi) / sigma * cp - F * sp * dpsi)
-    k0 = P[N_P + GT_PSCALE] * P[BRG_R] * P[BRG_L]
+    k0 = P[ix.N_P + ix.GT_PSCALE] * P[ix.BRG_R] * P[ix.BRG_L]
     f = k0 * half * s
     return -f * ex / e, -f * ey / e, -k0 * (dhalf * s + half * ds)

@@ -263,49 +263,24 @@ def _lagr4_d(x, x0, dx, n):
 
 
 @njit(cache=True)
-def _finite_ratio_d(u, dlt, lam, A, B):
-    """:func:`_finite_ratio` and the derivatives of (a, b) with respect to delta."""
-    iu, u0, u1, u2, u3 = _lagr4(u, 0.0, _FT_DU, _FT_NU)
-    x, xd = _ft_dmap(dlt)
-    idl, d0, d1, d2, d3, g0, g1, g2, g3 = _lagr4_d(x, -1.0, _FT_DX, _FT_ND)
-    il, l0, l1, l2, l3 = _lagr4(lam, 0.2, 0.1, 9)
-    wu = (u0, u1, u2, u3)
-    wd = (d0, d1, d2, d3)
-    gd = (g0, g1, g2, g3)
-    a = 0.0
-    b = 0.0
-    da = 0.0
-    db = 0.0
-    for p in range(4):
-        for q in range(4):
-            i = iu + p
-            j = idl + q
-            # same arithmetic as _finite_ratio for (a, b)
-            sa = l0 * A[i, j, il] + l1 * A[i, j, il + 1]
-            sa = sa + l2 * A[i, j, il + 2] + l3 * A[i, j, il + 3]
-            sb = l0 * B[i, j, il] + l1 * B[i, j, il + 1]
-            sb = sb + l2 * B[i, j, il + 2] + l3 * B[i, j, il + 3]
-            wpq = wu[p] * wd[q]
-            a += wpq * sa
-            b += wpq * sb
-            gpq = wu[p] * gd[q]
-            da += gpq * sa
-            db += gpq * sb
-    da *= xd
-    db *= xd
-    if u > _FT_UMAX:
-        f = math.exp(_FT_UMAX - u)
-        a *= f
-        b *= f
-        da *= f
-        db *= f
-    return a, b, da, db
+def _finite_ratio_d(u, dlt, lam, A, B, du):
+    """:func:`_finite_ratio` and the derivatives of (a, b) in delta, and in u if ``du``.
 
+    One kernel for both derivative orders: the Lagrange sums over the table are shared,
+    the u-derivative weights (and their two sums) are formed only when ``du`` is true.
+    The (a, b) values are those of :func:`_finite_ratio` (same arithmetic).
 
-@njit(cache=True)
-def _finite_ratio_d2(u, dlt, lam, A, B):
-    """:func:`_finite_ratio_d` plus the derivatives of (a, b) with respect to u."""
-    iu, u0, u1, u2, u3, h0, h1, h2, h3 = _lagr4_d(u, 0.0, _FT_DU, _FT_NU)
+    Returns
+    -------
+    a, b, da, db, ua, ub : float
+        Correction, its delta-derivative [1/rad] and its u-derivative (zero unless
+        ``du``).
+    """
+    if du:
+        iu, u0, u1, u2, u3, h0, h1, h2, h3 = _lagr4_d(u, 0.0, _FT_DU, _FT_NU)
+    else:
+        iu, u0, u1, u2, u3 = _lagr4(u, 0.0, _FT_DU, _FT_NU)
+        h0 = h1 = h2 = h3 = 0.0
     x, xd = _ft_dmap(dlt)
     idl, d0, d1, d2, d3, g0, g1, g2, g3 = _lagr4_d(x, -1.0, _FT_DX, _FT_ND)
     il, l0, l1, l2, l3 = _lagr4(lam, 0.2, 0.1, 9)
@@ -334,9 +309,10 @@ def _finite_ratio_d2(u, dlt, lam, A, B):
             gpq = wu[p] * gd[q]
             da += gpq * sa
             db += gpq * sb
-            hpq = hu[p] * wd[q]
-            ua += hpq * sa
-            ub += hpq * sb
+            if du:
+                hpq = hu[p] * wd[q]
+                ua += hpq * sa
+                ub += hpq * sb
     da *= xd
     db *= xd
     if u > _FT_UMAX:
@@ -345,8 +321,9 @@ def _finite_ratio_d2(u, dlt, lam, A, B):
         b *= f
         da *= f
         db *= f
-        ua = -a
-        ub = -b
+        if du:
+            ua = -a
+            ub = -b
     return a, b, da, db, ua, ub
 
 

@@ -17,13 +17,13 @@ import math
 import numpy as np
 from numba import njit
 
+from simulator import layout as ix
 from simulator.bearing.contact import (
     GT_LAMBDA_MAX,
     asperity_force_tab,
     asperity_table,
 )
 from simulator.bearing.film_jacobians import squeeze_force_jac
-from simulator.layout import GT_HEAD, GT_ON, GT_SIGMA
 
 #: :func:`invert_squeeze` takes a last Newton step without checking its residual once the
 #: residual is below this fraction of the load. The velocity then carries a relative error
@@ -120,7 +120,11 @@ def _orbit_rate(x, ex, ey, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gt
     # where the film is thicker than the Greenwood-Tripp cut-off
     ax = 0.0
     ay = 0.0
-    if gt.shape[0] >= GT_HEAD and gt[GT_ON] != 0.0 and c - e < GT_LAMBDA_MAX * gt[GT_SIGMA]:
+    if (
+        gt.shape[0] >= ix.GT_HEAD
+        and gt[ix.GT_ON] != 0.0
+        and c - e < GT_LAMBDA_MAX * gt[ix.GT_SIGMA]
+    ):
         ax, ay = asperity_force_tab(ex, ey, c, R, L, gt, gtab)
     nh = vg[8]
     gx = vg[0]
@@ -161,48 +165,29 @@ REFINE_GAP = 16.0
 
 @njit(cache=True)
 def _orbit_rk4(x, h, ex, ey, a1x, a1y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab):
-    """One classic RK4 step of the mobility orbit from table position x (rate a1 given)."""
-    a2x, a2y = _orbit_rate(
-        x + 0.5 * h,
-        ex + 0.5 * h * a1x,
-        ey + 0.5 * h * a1y,
-        fx,
-        fy,
-        wbar,
-        dtdk,
-        model_id,
-        R,
-        L,
-        c,
-        mu,
-        vg,
-        gt,
-        gtab,
-    )
-    a3x, a3y = _orbit_rate(
-        x + 0.5 * h,
-        ex + 0.5 * h * a2x,
-        ey + 0.5 * h * a2y,
-        fx,
-        fy,
-        wbar,
-        dtdk,
-        model_id,
-        R,
-        L,
-        c,
-        mu,
-        vg,
-        gt,
-        gtab,
-    )
-    a4x, a4y = _orbit_rate(
-        x + h, ex + h * a3x, ey + h * a3y, fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab
-    )
-    return (
-        ex + h / 6.0 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x),
-        ey + h / 6.0 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y),
-    )
+    """One classic RK4 step of the mobility orbit from table position x (rate a1 given).
+
+    Stages 2-4 in one loop: stage s at ``x + f_s h`` from ``e + f_s h a_(s-1)``,
+    ``f = (1/2, 1/2, 1)``, weighted ``(2, 2, 1)`` in the sum (the same operations in the
+    same order as the unrolled step).
+    """
+    ax = a1x
+    ay = a1y
+    sx = a1x
+    sy = a1y
+    for s in range(3):
+        f = 1.0 if s == 2 else 0.5
+        ax, ay = _orbit_rate(
+            x + f * h, ex + f * h * ax, ey + f * h * ay,
+            fx, fy, wbar, dtdk, model_id, R, L, c, mu, vg, gt, gtab,
+        )  # fmt: skip
+        if s == 2:
+            sx += ax
+            sy += ay
+        else:
+            sx += 2.0 * ax
+            sy += 2.0 * ay
+    return ex + h / 6.0 * sx, ey + h / 6.0 * sy
 
 
 @njit(cache=True)

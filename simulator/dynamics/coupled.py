@@ -20,6 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
+from simulator import layout as ix
 from simulator.bearing.contact import (
     _asperity,
     _asperity_d,
@@ -31,29 +32,6 @@ from simulator.engine.crank import friction, load_torque, theta_context
 from simulator.engine.kinematics import (
     rod_acceleration,
     rod_mass_matrix,
-)
-from simulator.layout import (
-    BRG_C,
-    BRG_L,
-    BRG_R,
-    CRANK_R,
-    FILM_SCALE,
-    FR_C1,
-    FR_C2,
-    H_CONTACT,
-    I_CRANK,
-    I_ROD,
-    KI,
-    KP,
-    M_PISTON,
-    M_ROD,
-    MODEL_ID,
-    N_COUPLED,
-    OMEGA_SET,
-    ROD_B,
-    ROD_BETA,
-    VD_CM3,
-    VISC,
 )
 
 
@@ -67,7 +45,7 @@ def _journal_kin(ctx, y, P):
     w = y[0]
     xb = ctx[0] - y[1]
     vxb = ctx[1] * w - y[3]
-    s = math.sqrt(P[ROD_B] * P[ROD_B] - xb * xb)
+    s = math.sqrt(P[ix.ROD_B] * P[ix.ROD_B] - xb * xb)
     phidot = -vxb / s
     wbar = 0.5 * (-w - phidot)
     return xb, vxb, y[3] + wbar * y[2], y[4] - wbar * y[1]
@@ -77,10 +55,10 @@ def _journal_kin(ctx, y, P):
 def film_asperity(ex, ey, vsx, vsy, P):
     """Scaled film force plus asperity force on the journal at (e, v_s) [N]."""
     fx, fy = squeeze_force(
-        int(P[MODEL_ID]), ex, ey, vsx, vsy, P[BRG_R], P[BRG_L], P[BRG_C], P[VISC]
+        int(P[ix.MODEL_ID]), ex, ey, vsx, vsy, P[ix.BRG_R], P[ix.BRG_L], P[ix.BRG_C], P[ix.VISC]
     )
     ax, ay = _asperity(ex, ey, P)
-    return fx * P[FILM_SCALE] + ax, fy * P[FILM_SCALE] + ay
+    return fx * P[ix.FILM_SCALE] + ax, fy * P[ix.FILM_SCALE] + ay
 
 
 @njit(cache=True)
@@ -97,17 +75,19 @@ def _accel_ctx(ctx, y, xb, vxb, gx, gy, P, out):
     fy = gy + cy
     # crank torque balance (eq 6 corrected: friction and load oppose rotation)
     q_mon = fx * dxj + fy * dyj
-    wdot = (q_mon + Qg + Qv * w * w - friction(w, P) - load_torque(w, y[5], P)) / (P[I_CRANK] + Jo)
+    wdot = (q_mon + Qg + Qv * w * w - friction(w, P) - load_torque(w, y[5], P)) / (
+        P[ix.I_CRANK] + Jo
+    )
     # rod: force on the rod is minus the film force on the journal
     axb, ayb = rod_acceleration(
-        xb, vxb, -fx, -fy, fg, P[ROD_B], P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xb, vxb, -fx, -fy, fg, P[ix.ROD_B], P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
     out[0] = wdot
     out[1] = y[3]
     out[2] = y[4]
     out[3] = dxj * wdot + ddxj * w * w - axb
     out[4] = dyj * wdot + ddyj * w * w - ayb
-    out[5] = w - P[OMEGA_SET]
+    out[5] = w - P[ix.OMEGA_SET]
     out[6] = 1.0
 
 
@@ -118,10 +98,20 @@ def journal_film(ex, ey, dex, dey, omega_j, omega_b, P):
     ``P[N_P:]`` is the asperity vector of :func:`simulator.wear.gt_vector`.
     """
     fx, fy = film_force(
-        int(P[MODEL_ID]), ex, ey, dex, dey, omega_j, omega_b, P[BRG_R], P[BRG_L], P[BRG_C], P[VISC]
+        int(P[ix.MODEL_ID]),
+        ex,
+        ey,
+        dex,
+        dey,
+        omega_j,
+        omega_b,
+        P[ix.BRG_R],
+        P[ix.BRG_L],
+        P[ix.BRG_C],
+        P[ix.VISC],
     )
-    fx *= P[FILM_SCALE]
-    fy *= P[FILM_SCALE]
+    fx *= P[ix.FILM_SCALE]
+    fy *= P[ix.FILM_SCALE]
     cx, cy = contact_force(ex, ey, dex, dey, P)
     ax, ay = _asperity(ex, ey, P)
     return fx + cx + ax, fy + cy + ay
@@ -157,7 +147,7 @@ def coupled_rhs(theta, y, P, table, out):
     """d y / d theta of the coupled model (divide d/dt by theta_dot)."""
     coupled_accel(theta, y, P, table, out)
     inv = 1.0 / y[0]
-    for i in range(N_COUPLED):
+    for i in range(ix.N_COUPLED):
         out[i] *= inv
 
 
@@ -168,7 +158,7 @@ def _rhs_ctx(ctx, y, P, out):
     gx, gy = film_asperity(y[1], y[2], vsx, vsy, P)
     _accel_ctx(ctx, y, xb, vxb, gx, gy, P, out)
     inv = 1.0 / y[0]
-    for i in range(N_COUPLED):
+    for i in range(ix.N_COUPLED):
         out[i] *= inv
 
 
@@ -188,9 +178,9 @@ def _film_linearization(y, vsx, vsy, P, lin):
     ex = y[1]
     ey = y[2]
     fx, fy, jxx, jxy, jyx, jyy, drx, dry, ok = squeeze_force_jac_r(
-        int(P[MODEL_ID]), ex, ey, vsx, vsy, P[BRG_R], P[BRG_L], P[BRG_C], P[VISC]
+        int(P[ix.MODEL_ID]), ex, ey, vsx, vsy, P[ix.BRG_R], P[ix.BRG_L], P[ix.BRG_C], P[ix.VISC]
     )
-    sc = P[FILM_SCALE]
+    sc = P[ix.FILM_SCALE]
     ax, ay, adr = _asperity_d(ex, ey, P)
     gx = fx * sc + ax
     gy = fy * sc + ay
@@ -208,7 +198,7 @@ def _film_linearization(y, vsx, vsy, P, lin):
     lin[11] = jxy
     lin[12] = jyx
     lin[13] = jyy
-    c = P[BRG_C]
+    c = P[ix.BRG_C]
     d = 1.4901161193847656e-08 * c
     e = math.sqrt(ex * ex + ey * ey)
     if e > 1e-6 * c:
@@ -257,7 +247,7 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     dex = y[3]
     dey = y[4]
     xj, dxj, dyj, ddxj, ddyj, fg, Jo, Qg, Qv = ctx
-    b = P[ROD_B]
+    b = P[ix.ROD_B]
     sqeps = 1.4901161193847656e-08
     xb = xj - ex
     vxb = dxj * w - dex
@@ -298,9 +288,9 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     dFx[5] = 0.0
     dFy[5] = 0.0
     cx, cy = contact_force(ex, ey, dex, dey, P)
-    if cx != 0.0 or cy != 0.0 or P[BRG_C] - math.sqrt(ex * ex + ey * ey) < P[H_CONTACT]:
-        de = sqeps * P[BRG_C]
-        dv = sqeps * P[BRG_C] * abs(w)
+    if cx != 0.0 or cy != 0.0 or P[ix.BRG_C] - math.sqrt(ex * ex + ey * ey) < P[ix.H_CONTACT]:
+        de = sqeps * P[ix.BRG_C]
+        dv = sqeps * P[ix.BRG_C] * abs(w)
         c1x, c1y = contact_force(ex + de, ey, dex, dey, P)
         dFx[1] += (c1x - cx) / de
         dFy[1] += (c1y - cy) / de
@@ -316,16 +306,16 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     fx = lin[0] + cx
     fy = lin[1] + cy
     # crank: wdot = N / Dn
-    Dn = P[I_CRANK] + Jo
-    dfr = P[VD_CM3] * (2.0 * P[FR_C1] * 30.0 / math.pi * w - P[FR_C2])
+    Dn = P[ix.I_CRANK] + Jo
+    dfr = P[ix.VD_CM3] * (2.0 * P[ix.FR_C1] * 30.0 / math.pi * w - P[ix.FR_C2])
     da0 = np.empty(6)
     for j in range(6):
         da0[j] = (dFx[j] * dxj + dFy[j] * dyj) / Dn
-    da0[0] += (2.0 * Qv * w - dfr - P[KP]) / Dn
-    da0[5] -= P[KI] / Dn
+    da0[0] += (2.0 * Qv * w - dfr - P[ix.KP]) / Dn
+    da0[5] -= P[ix.KI] / Dn
     # rod: (axb, ayb) = M(xb)^-1 (-F - Fgas (s1, 1) - (dMuu/2, dMuv) vxb^2)
     Muu, Muv, Mvv, dMuu, dMuv, _, s1 = rod_mass_matrix(
-        xb, b, P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xb, b, P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
     det = Muu * Mvv - Muv * Muv
     # d/d vxb
@@ -334,12 +324,12 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     avx = (Mvv * ru - Muv * rv) / det
     avy = (Muu * rv - Muv * ru) / det
     # d/d xb (mass matrix), one forward difference
-    dxb = sqeps * max(abs(xb), P[CRANK_R])
+    dxb = sqeps * max(abs(xb), P[ix.CRANK_R])
     r0x, r0y = rod_acceleration(
-        xb, vxb, -fx, -fy, fg, b, P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xb, vxb, -fx, -fy, fg, b, P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
     r1x, r1y = rod_acceleration(
-        xb + dxb, vxb, -fx, -fy, fg, b, P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xb + dxb, vxb, -fx, -fy, fg, b, P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
     axx = (r1x - r0x) / dxb
     axy = (r1y - r0y) / dxb
@@ -372,7 +362,7 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     Jm[2, 4] = inv
     Jm[5, 0] = inv
     # the 1/theta_dot of f = a / theta_dot
-    for i in range(N_COUPLED):
+    for i in range(ix.N_COUPLED):
         Jm[i, 0] -= f0[i] * inv
         Jm[i, 6] = 0.0
     # d f / d theta: the pin, the big end and the film's v_s move with theta

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from simulator import layout as ix
 from simulator.bearing.contact import (
     contact_force,
 )
@@ -26,7 +27,6 @@ from simulator.dynamics.coupled import (
     film_asperity,
 )
 from simulator.engine.crank import theta_context, theta_context_d
-from simulator.layout import BRG_C, N_COUPLED, TDC0
 
 
 @njit(cache=True)
@@ -251,15 +251,15 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
         Force on the journal (film, asperity and contact, as :func:`journal_film`) at
         the output states [N], from the evaluations the steps make there anyway.
     """
-    n = N_COUPLED
+    n = ix.N_COUPLED
     nout = theta_out.shape[0]
     Fo = np.full((nout, 2), np.nan)
     fo_k = -1
     gam = 0.5
     cs = np.empty(8)
     for k in range(4):
-        cs[2 * k] = math.cos(P[TDC0 + k])
-        cs[2 * k + 1] = math.sin(P[TDC0 + k])
+        cs[2 * k] = math.cos(P[ix.TDC0 + k])
+        cs[2 * k + 1] = math.sin(P[ix.TDC0 + k])
     y = y0.copy()
     Y = np.full((nout, n), np.nan)
     f0 = np.empty(n)
@@ -414,7 +414,7 @@ def integrate_coupled(theta0, y0, theta_out, P, table, atol, rtol, h0, max_steps
                 nacc += 1
                 if hs < stats[2]:
                     stats[2] = hs
-                hf = P[BRG_C] - math.sqrt(y[1] * y[1] + y[2] * y[2])
+                hf = P[ix.BRG_C] - math.sqrt(y[1] * y[1] + y[2] * y[2])
                 # the step-resolved minimum film counts only over the reported cycle, not
                 # over the warm-up (whose start-up transient is not the periodic response)
                 if hf < stats[3] and th >= theta_out[0]:

@@ -16,28 +16,9 @@ import math
 import numpy as np
 from numba import njit
 
+from simulator import layout as ix
 from simulator.engine.kinematics import (
     rod_mass_matrix,
-)
-from simulator.layout import (
-    A_PISTON,
-    CRANK_R,
-    FR_C0,
-    FR_C1,
-    FR_C2,
-    I_ROD,
-    K_MON,
-    KI,
-    KP,
-    M_PISTON,
-    M_ROD,
-    OMEGA_SET,
-    P_CRANKCASE,
-    ROD_B,
-    ROD_BETA,
-    T_SET,
-    TDC0,
-    VD_CM3,
 )
 
 FOUR_PI = 4.0 * math.pi
@@ -62,13 +43,13 @@ def gas_pressure(theta_local, table):
 def friction(omega, P):
     """Seed eq 7 friction-and-pumping torque [N m]."""
     n = omega * 30.0 / math.pi
-    return P[FR_C0] + omega * (P[FR_C1] * n - P[FR_C2]) * P[VD_CM3]
+    return P[ix.FR_C0] + omega * (P[ix.FR_C1] * n - P[ix.FR_C2]) * P[ix.VD_CM3]
 
 
 @njit(cache=True)
 def load_torque(omega, z, P):
     """Dynamometer torque: set-point plus PI correction [N m]."""
-    return P[T_SET] + P[KP] * (omega - P[OMEGA_SET]) + P[KI] * z
+    return P[ix.T_SET] + P[ix.KP] * (omega - P[ix.OMEGA_SET]) + P[ix.KI] * z
 
 
 @njit(cache=True)
@@ -88,14 +69,14 @@ def _crank_kin(st, ct, P):
     qg : float
         Gas lever: Q0 per unit gas force [m].
     """
-    R = P[CRANK_R]
+    R = P[ix.CRANK_R]
     xj = R * st
     dxj = R * ct
     dyj = -R * st
     ddxj = -R * st
     ddyj = -R * ct
     Muu, Muv, Mvv, dMuu, dMuv, s, s1 = rod_mass_matrix(
-        xj, P[ROD_B], P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xj, P[ix.ROD_B], P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
     J = (Muu * dxj + Muv * dyj) * dxj + (Muv * dxj + Mvv * dyj) * dyj
     gx = Muu * ddxj + Muv * ddyj + 0.5 * dMuu * dxj * dxj
@@ -106,23 +87,25 @@ def _crank_kin(st, ct, P):
 @njit(cache=True)
 def _crank_kin_d(st, ct, P):
     """:func:`_crank_kin` and the derivatives of (J, qv, qg) in the cylinder's angle."""
-    R = P[CRANK_R]
-    b = P[ROD_B]
+    R = P[ix.CRANK_R]
+    b = P[ix.ROD_B]
     xj = R * st
     dxj = R * ct
     dyj = -R * st
     ddxj = -R * st
     ddyj = -R * ct
     Muu, Muv, Mvv, dMuu, dMuv, s, s1 = rod_mass_matrix(
-        xj, b, P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+        xj, b, P[ix.ROD_BETA], P[ix.M_PISTON], P[ix.M_ROD], P[ix.I_ROD]
     )
-    ob = 1.0 - P[ROD_BETA]
-    A = P[M_PISTON] + P[M_ROD] * ob * ob
-    Cm = P[M_PISTON] + P[M_ROD] * ob
+    ob = 1.0 - P[ix.ROD_BETA]
+    A = P[ix.M_PISTON] + P[ix.M_ROD] * ob * ob
+    Cm = P[ix.M_PISTON] + P[ix.M_ROD] * ob
     s2 = -(b * b) / (s * s * s)
     s4 = s * s * s * s
     s3 = 3.0 * b * b * s1 / s4
-    d2Muu = 2.0 * A * (s2 * s2 + s1 * s3) - 2.0 * P[I_ROD] * (s2 / (s * s * s) - 3.0 * s1 * s1 / s4)
+    d2Muu = 2.0 * A * (s2 * s2 + s1 * s3) - 2.0 * P[ix.I_ROD] * (
+        s2 / (s * s * s) - 3.0 * s1 * s1 / s4
+    )
     d2Muv = Cm * s3
     J = (Muu * dxj + Muv * dyj) * dxj + (Muv * dxj + Mvv * dyj) * dyj
     gx = Muu * ddxj + Muv * ddyj + 0.5 * dMuu * dxj * dxj
@@ -168,16 +151,16 @@ def theta_context(theta, P, table, cs, use_cs):
     """
     st = math.sin(theta)
     ct = math.cos(theta)
-    R = P[CRANK_R]
-    fg = (gas_pressure(theta, table) - P[P_CRANKCASE]) * P[A_PISTON]
+    R = P[ix.CRANK_R]
+    fg = (gas_pressure(theta, table) - P[ix.P_CRANKCASE]) * P[ix.A_PISTON]
     Jo = 0.0
     Qg = 0.0
     Qv = 0.0
-    kmon = int(P[K_MON])
+    kmon = int(P[ix.K_MON])
     for k in range(4):
         if k == kmon:
             continue
-        th = theta - P[TDC0 + k]
+        th = theta - P[ix.TDC0 + k]
         if use_cs:
             sk = st * cs[2 * k] - ct * cs[2 * k + 1]
             ck = ct * cs[2 * k] + st * cs[2 * k + 1]
@@ -187,7 +170,7 @@ def theta_context(theta, P, table, cs, use_cs):
         Jk, qv, qg = _crank_kin(sk, ck, P)
         Jo += Jk
         Qv += qv
-        Qg += qg * ((gas_pressure(th, table) - P[P_CRANKCASE]) * P[A_PISTON])
+        Qg += qg * ((gas_pressure(th, table) - P[ix.P_CRANKCASE]) * P[ix.A_PISTON])
     return R * st, R * ct, -R * st, -R * st, -R * ct, fg, Jo, Qg, Qv
 
 
@@ -218,31 +201,31 @@ def theta_context_d(theta, P, table, cs):
     """
     st = math.sin(theta)
     ct = math.cos(theta)
-    R = P[CRANK_R]
+    R = P[ix.CRANK_R]
     p, dp = _gas_d(theta, table)
-    fg = (p - P[P_CRANKCASE]) * P[A_PISTON]
-    dfg = dp * P[A_PISTON]
+    fg = (p - P[ix.P_CRANKCASE]) * P[ix.A_PISTON]
+    dfg = dp * P[ix.A_PISTON]
     Jo = 0.0
     Qg = 0.0
     Qv = 0.0
     dJo = 0.0
     dQg = 0.0
     dQv = 0.0
-    kmon = int(P[K_MON])
+    kmon = int(P[ix.K_MON])
     for k in range(4):
         if k == kmon:
             continue
         sk = st * cs[2 * k] - ct * cs[2 * k + 1]
         ck = ct * cs[2 * k] + st * cs[2 * k + 1]
         Jk, qv, qg, Jp, qvp, qgp = _crank_kin_d(sk, ck, P)
-        pk, dpk = _gas_d(theta - P[TDC0 + k], table)
-        fk = (pk - P[P_CRANKCASE]) * P[A_PISTON]
+        pk, dpk = _gas_d(theta - P[ix.TDC0 + k], table)
+        fk = (pk - P[ix.P_CRANKCASE]) * P[ix.A_PISTON]
         Jo += Jk
         Qv += qv
         Qg += qg * fk
         dJo += Jp
         dQv += qvp
-        dQg += qgp * fk + qg * dpk * P[A_PISTON]
+        dQg += qgp * fk + qg * dpk * P[ix.A_PISTON]
     ctx = (R * st, R * ct, -R * st, -R * st, -R * ct, fg, Jo, Qg, Qv)
     dctx = (R * ct, -R * st, -R * ct, -R * ct, R * st, dfg, dJo, dQg, dQv)
     return ctx, dctx
@@ -250,7 +233,7 @@ def theta_context_d(theta, P, table, cs):
 
 def tdc_cos_sin(P):
     """``[cos tdc_0, sin tdc_0, ...]`` of the four cylinders for :func:`theta_context`."""
-    t = np.asarray(P[TDC0 : TDC0 + 4], dtype=float)
+    t = np.asarray(P[ix.TDC0 : ix.TDC0 + 4], dtype=float)
     return np.ascontiguousarray(np.column_stack((np.cos(t), np.sin(t))).ravel())
 
 

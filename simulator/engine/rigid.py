@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from simulator import layout as ix
 from simulator.engine.crank import (
     _crank_kin,
     friction,
@@ -23,19 +24,6 @@ from simulator.engine.crank import (
 from simulator.engine.kinematics import (
     pin_kinematics,
     rigid_bearing_load,
-)
-from simulator.layout import (
-    A_PISTON,
-    CRANK_R,
-    I_CRANK,
-    I_ROD,
-    M_PISTON,
-    M_ROD,
-    OMEGA_SET,
-    P_CRANKCASE,
-    ROD_B,
-    ROD_BETA,
-    TDC0,
 )
 
 
@@ -55,8 +43,8 @@ def rigid_grid(theta0, h, n, P, table):
         Qg = 0.0
         Qv = 0.0
         for c in range(4):
-            th = theta - P[TDC0 + c]
-            fg = (gas_pressure(th, table) - P[P_CRANKCASE]) * P[A_PISTON]
+            th = theta - P[ix.TDC0 + c]
+            fg = (gas_pressure(th, table) - P[ix.P_CRANKCASE]) * P[ix.A_PISTON]
             Jk, qv, qg = _crank_kin(math.sin(th), math.cos(th), P)
             Jo += Jk
             Qg += qg * fg
@@ -72,7 +60,7 @@ def _rigid_acc(G, k, w, z, P):
     """Crank acceleration of the rigid four-cylinder engine at grid row k of
     :func:`rigid_grid` [rad/s^2]."""
     return (G[k, 1] + G[k, 2] * w * w - friction(w, P) - load_torque(w, z, P)) / (
-        P[I_CRANK] + G[k, 0]
+        P[ix.I_CRANK] + G[k, 0]
     )
 
 
@@ -81,22 +69,22 @@ def _rigid_rk4_step(G, k, w, z, h, a1, P):
     """One RK4 step of (theta_dot, z, t) in crank angle from grid row 2k; ``a1`` is the
     crank acceleration at the step start. Returns (w, z, dt)."""
     a1 = a1 / w
-    b1 = (w - P[OMEGA_SET]) / w
+    b1 = (w - P[ix.OMEGA_SET]) / w
     c1 = 1.0 / w
     w2 = w + 0.5 * h * a1
     z2 = z + 0.5 * h * b1
     a2 = _rigid_acc(G, 2 * k + 1, w2, z2, P) / w2
-    b2 = (w2 - P[OMEGA_SET]) / w2
+    b2 = (w2 - P[ix.OMEGA_SET]) / w2
     c2 = 1.0 / w2
     w3 = w + 0.5 * h * a2
     z3 = z + 0.5 * h * b2
     a3 = _rigid_acc(G, 2 * k + 1, w3, z3, P) / w3
-    b3 = (w3 - P[OMEGA_SET]) / w3
+    b3 = (w3 - P[ix.OMEGA_SET]) / w3
     c3 = 1.0 / w3
     w4 = w + h * a3
     z4 = z + h * b3
     a4 = _rigid_acc(G, 2 * k + 2, w4, z4, P) / w4
-    b4 = (w4 - P[OMEGA_SET]) / w4
+    b4 = (w4 - P[ix.OMEGA_SET]) / w4
     c4 = 1.0 / w4
     return (
         w + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4),
@@ -129,12 +117,21 @@ def rigid_engine_cycle_grid(theta0, w0, z0, n, P, table, G):
     for k in range(n + 1):
         th = theta0 + h * k
         wd = _rigid_acc(G, 2 * k, w, z, P)
-        fg = (gas_pressure(th, table) - P[P_CRANKCASE]) * P[A_PISTON]
+        fg = (gas_pressure(th, table) - P[ix.P_CRANKCASE]) * P[ix.A_PISTON]
         Fx, Fy = rigid_bearing_load(
-            th, w, wd, fg, P[CRANK_R], P[ROD_B], P[ROD_BETA], P[M_PISTON], P[M_ROD], P[I_ROD]
+            th,
+            w,
+            wd,
+            fg,
+            P[ix.CRANK_R],
+            P[ix.ROD_B],
+            P[ix.ROD_BETA],
+            P[ix.M_PISTON],
+            P[ix.M_ROD],
+            P[ix.I_ROD],
         )
-        xj, yj, dxj, dyj, ddxj, ddyj = pin_kinematics(th, P[CRANK_R])
-        s = math.sqrt(P[ROD_B] * P[ROD_B] - xj * xj)
+        xj, yj, dxj, dyj, ddxj, ddyj = pin_kinematics(th, P[ix.CRANK_R])
+        s = math.sqrt(P[ix.ROD_B] * P[ix.ROD_B] - xj * xj)
         T[k, 0] = th
         T[k, 1] = w
         T[k, 2] = wd
