@@ -384,8 +384,8 @@ def add_rollout_parser(subparsers):
     """Add the ``rollout`` subcommand to ``subparsers`` (of :func:`agents.cli.build_parser`)."""
     from envs.backend import EnvPhysics
     from envs.surrogate import GRIDS
+    from simulator._cli_common import _range
 
-    from .cli import _range
     from .policies import DEFAULT_KNOCK_THRESHOLD, POLICIES
 
     ph = EnvPhysics()

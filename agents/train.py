@@ -652,8 +652,7 @@ def add_train_parser(subparsers):
     """Add the ``train`` subcommand to ``subparsers`` (of :func:`agents.cli.build_parser`)."""
     from envs import ENV_ID
     from envs.surrogate import GRIDS
-
-    from .cli import _range
+    from simulator._cli_common import _range
 
     p = subparsers.add_parser(
         "train", help="train an SB3 agent (rl-zoo3 hyperparameters) and compare to baselines"

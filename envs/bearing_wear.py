@@ -207,7 +207,7 @@ class BearingWearEnv(gym.Env):
             )
             self._state_end = r.state_end
             return r
-        from .vector import surrogate_response
+        from .response import surrogate_response
 
         table = self.table
         if not hasattr(table, "_packed"):

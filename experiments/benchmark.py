@@ -1,6 +1,7 @@
-"""Benchmark shim: ``python experiments/benchmark.py --json out/bench.json [--quick]``.
+"""Benchmark script: ``python experiments/benchmark.py --json out/bench.json [--quick]``.
 
-Same as ``bigend benchmark``; the measuring code lives in ``agents/benchmark.py``.
+Same as ``bigend benchmark``; the sections live in each package's ``bench`` module
+(:mod:`simulator.bench`, :mod:`envs.bench`), composed by :mod:`agents.bench`.
 """
 
 import sys

@@ -1,11 +1,13 @@
 """Reference solution of the coupled model with ``scipy.integrate.solve_ivp``.
 
-The same equations as :func:`simulator.dynamics.coupled_accel`, in the time domain with
-the crank angle as a state, integrated by SciPy's Radau IIA (order 5) at a tight
+The same equations as :func:`simulator.dynamics.coupled.coupled_accel`, in the time domain
+with the crank angle as a state, integrated by SciPy's Radau IIA (order 5) at a tight
 tolerance. It is the yardstick for the compiled RODAS3 integrator: tests call it with
-the compiled right-hand side; the benchmark runs it in a subprocess with
+the compiled right-hand side; the benchmark runs it twice: in a subprocess with
 ``NUMBA_DISABLE_JIT=1`` so that the right-hand side is plain Python/numpy, as the
-issue's reference asks (``python -m simulator.reference --json FILE``).
+issue's reference asks (``python -m simulator.dynamics.reference --json FILE``), and
+in-process with the compiled right-hand side and the analytic Jacobian
+(``analytic_jacobian=True``: the best a SciPy user could do with this model).
 """
 
 from __future__ import annotations
@@ -19,8 +21,15 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from simulator.dynamics.coupled import coupled_accel
+from simulator.dynamics.coupled import (
+    _coupled_jac,
+    _film_linearization,
+    _journal_kin,
+    _rhs_ctx,
+    coupled_accel,
+)
 from simulator.engine.combustion import calibrate_pressure
+from simulator.engine.crank import tdc_cos_sin, theta_context_d
 from simulator.params import OperatingPoint, SimulationParams, get_preset
 
 __all__ = [
@@ -37,6 +46,7 @@ def reference_cycle(
     rtol: float = 1e-8,
     atol_e: float = 1e-12,
     n_dense: int = 20000,
+    analytic_jacobian: bool = False,
 ):
     """Integrate one 720 deg cycle from a given coupled state.
 
@@ -52,12 +62,18 @@ def reference_cycle(
         Radau tolerances (relative; absolute on eccentricity [m]).
     n_dense : int
         Dense-output samples (besides every step) searched for the minimum film.
+    analytic_jacobian : bool
+        Hand Radau the analytic Jacobian of the coupled right-hand side
+        (:func:`simulator.dynamics.coupled._coupled_jac`, mapped to the time domain)
+        instead of letting it difference the right-hand side.
 
     Returns
     -------
     dict
         ``hmin_um``, ``hmin_crank_deg`` (from ``theta0``), ``steps``, ``nfev``,
-        ``wall_s``, ``y_end`` (state at theta0 + 4 pi).
+        ``njev``, ``wall_s`` (the integration alone: the right-hand side and Jacobian
+        are called once before the clock starts, so JIT compilation is not timed),
+        ``y_end`` (state at theta0 + 4 pi).
     """
     from simulator.dynamics.param_vector import parameter_vector
 
@@ -71,6 +87,30 @@ def reference_cycle(
         coupled_accel(y[0], y[1:], P, table, buf)
         return np.array([y[1], buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]])
 
+    cs = tdc_cos_sin(P)
+    yt = np.zeros(7)
+    f0 = np.empty(7)
+    fth = np.empty(7)
+    lin = np.empty(14)
+    Jm = np.zeros((7, 7))
+
+    def jac(t, y):
+        """d/dY of dY/dt, Y = (theta, y[0:6]): from f = dy/dtheta, dy/dt = theta_dot f."""
+        yt[:6] = y[1:]
+        yt[6] = t
+        ctx, dctx = theta_context_d(y[0], P, table, cs)
+        _rhs_ctx(ctx, yt, P, f0)
+        _, _, vsx, vsy = _journal_kin(ctx, yt, P)
+        _film_linearization(yt, vsx, vsy, P, lin)
+        _coupled_jac(ctx, dctx, yt, P, lin, f0, Jm, fth)
+        w = y[1]
+        J = np.zeros((7, 7))
+        J[0, 1] = 1.0
+        J[1:, 0] = w * fth[:6]
+        J[1:, 1:] = w * Jm[:6, :6]
+        J[1:, 1] += f0[:6]
+        return J
+
     def end(t, y):
         return y[0] - (theta0 + 4.0 * math.pi)
 
@@ -80,6 +120,9 @@ def reference_cycle(
     w = op.omega
     atol = np.array([1e-9, 1e-6 * w, atol_e, atol_e, atol_e * w, atol_e * w, 1e-9])
     t_cycle = 4.0 * math.pi / w
+    rhs(0.0, y0)  # compile (or load) the kernels before the clock starts
+    if analytic_jacobian:
+        jac(0.0, y0)
     t0 = time.perf_counter()
     sol = solve_ivp(
         rhs,
@@ -90,6 +133,7 @@ def reference_cycle(
         atol=atol,
         events=end,
         dense_output=True,
+        jac=jac if analytic_jacobian else None,
     )
     wall = time.perf_counter() - t0
     if sol.status != 1:
@@ -104,6 +148,7 @@ def reference_cycle(
         "hmin_crank_deg": float(math.degrees(Y[0, i] - theta0)),
         "steps": int(sol.t.size - 1),
         "nfev": int(sol.nfev),
+        "njev": int(sol.njev),
         "wall_s": wall,
         "y_end": sol.y_events[0][0][1:].tolist() + [te],
     }

@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from agents.cli import _Parser
 from agents.rollout import COLUMNS, NO_FAILURE, add_rollout_parser, cmd_rollout, run_rollout
+from simulator._cli_common import _Parser
 
 from .conftest import COARSE, NOMINAL_UNIT
 

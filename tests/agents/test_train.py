@@ -10,7 +10,6 @@ import pandas as pd
 import pytest
 import yaml
 
-from agents.cli import _Parser
 from agents.train import (
     CONFIG_FILE,
     EPISODES_FILE,
@@ -24,6 +23,7 @@ from agents.train import (
     train,
 )
 from envs import ENV_ID
+from simulator._cli_common import _Parser
 from simulator.vibration.features import FEATURE_NAMES
 
 

@@ -1,0 +1,81 @@
+"""Benchmark of the environments (section ``env`` of ``bigend benchmark``;
+:mod:`agents.bench` composes the sections and writes the JSON).
+
+Like the rest of the harness: timed after warm-up, repeated, median reported; nothing
+here is asserted in tests.
+"""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["bench_env"]
+
+
+def _steps_per_second(env, action, n_steps):
+    """Steps per second under a fixed ``action``, or, with ``action=None``, a seeded
+    uniform random action each step (a new set-point every step)."""
+    import numpy as np
+
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    acts = (
+        [action] * n_steps
+        if action is not None
+        else list(rng.uniform(-1, 1, (n_steps, 2)).astype(np.float32))
+    )
+    t0 = time.perf_counter()
+    for a in acts:
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    return n_steps / (time.perf_counter() - t0)
+
+
+def bench_env(quick: bool = False) -> dict:
+    """Steps per second of the environment: single env with ``full`` and ``surrogate``
+    fidelity, and the batched vector env with 64 sub-envs (steps summed over sub-envs).
+
+    The surrogate uses the ``default`` grid (built and cached on first use: minutes) unless
+    ``quick``, which uses the ``coarse`` grid; the action is the mid set-point (2250 rpm,
+    80 N m), and the full fidelity is also timed under random actions (a new set-point,
+    hence a settling transient, every step).
+    """
+    import gymnasium as gym
+    import numpy as np
+
+    import envs  # noqa: F401 - registers the ids
+
+    grid = "coarse" if quick else "default"
+    out = {
+        "surrogate_grid": grid,
+        "targets": {
+            "full_steps_per_s_min": 100,
+            "surrogate_steps_per_s_min": 20000,
+            "vector64_steps_per_s_min": 200000,
+        },
+    }
+    a = np.zeros(2, dtype=np.float32)
+    env = gym.make("bigend/BearingWear-v0", fidelity="surrogate", surrogate_grid=grid)
+    _steps_per_second(env, a, 200)
+    out["surrogate_steps_per_s"] = _steps_per_second(env, a, 5000 if quick else 30000)
+    env = gym.make("bigend/BearingWear-v0", fidelity="full", surrogate_grid=grid)
+    _steps_per_second(env, a, 2)
+    out["full_steps_per_s"] = _steps_per_second(env, a, 10 if quick else 40)
+    out["full_steps_per_s_random_actions"] = _steps_per_second(env, None, 10 if quick else 40)
+    vec = gym.make_vec(
+        "bigend/BearingWear-v0",
+        num_envs=64,
+        vectorization_mode="vector_entry_point",
+        surrogate_grid=grid,
+    )
+    acts = np.zeros((64, 2), dtype=np.float32)
+    vec.reset(seed=0)
+    for _ in range(20):
+        vec.step(acts)
+    n = 300 if quick else 2000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        vec.step(acts)
+    out["vector64_steps_per_s"] = 64 * n / (time.perf_counter() - t0)
+    return out

@@ -1,0 +1,235 @@
+"""The simulator's ``bigend`` subcommands: ``simulate``, ``orbit``, ``paper``, ``vibration``.
+
+Each is an ``add_<name>_parser(subparsers)`` that adds the sub-parser and sets its
+``func`` to ``cmd_<name>(args) -> int``; :mod:`agents.cli` composes them. The commands
+import their layer lazily, so building the parser loads no physics.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from simulator._cli_common import CLIError, _range
+
+__all__ = [
+    "add_simulate_parser",
+    "add_orbit_parser",
+    "add_paper_parser",
+    "add_vibration_parser",
+    "cmd_simulate",
+    "cmd_orbit",
+    "cmd_paper",
+    "cmd_vibration",
+]
+
+
+def _add_sim_args(p, *, default_cycles=None):
+    from simulator.params import DYNAMICS, FORCE_MODELS, PRESETS
+
+    p.add_argument("--speed-rpm", type=_range("--speed-rpm", 500, 6000, unit="rpm"), required=True)
+    p.add_argument("--load-nm", type=_range("--load-nm", 0, 200, unit="N m"), required=True)
+    p.add_argument(
+        "--clearance-um",
+        type=_range("--clearance-um", 1, 2000, unit="um"),
+        default=None,
+        help="radial clearance [um] (preset: 100)",
+    )
+    p.add_argument("--preset", choices=PRESETS, default="default")
+    p.add_argument("--force-model", choices=FORCE_MODELS, default=None)
+    p.add_argument("--dynamics", choices=DYNAMICS, default=None)
+    p.add_argument("--viscosity-pas", type=_range("--viscosity-pas", 1e-4, 1.0, unit="Pa s"))
+    p.add_argument(
+        "--cycles",
+        type=_range("--cycles", 1, 1000, integer=True),
+        default=default_cycles,
+        help="cycles integrated in all (warm-up + reported)",
+    )
+
+
+def _params_from_args(a):
+    from simulator.params import get_preset
+
+    ch = {}
+    if a.clearance_um is not None:
+        ch["bearing__clearance"] = a.clearance_um * 1e-6
+    if a.viscosity_pas is not None:
+        ch["bearing__viscosity"] = a.viscosity_pas
+    if a.force_model is not None:
+        ch["options__force_model"] = a.force_model
+    if a.dynamics is not None:
+        ch["options__dynamics"] = a.dynamics
+    return get_preset(a.preset, **ch)
+
+
+def cmd_simulate(a) -> int:
+    from simulator.dynamics.cycle import simulate
+    from simulator.io import write_json
+
+    params = _params_from_args(a)
+    res = simulate(speed_rpm=a.speed_rpm, load_nm=a.load_nm, params=params, cycles=a.cycles)
+    s = res.summary()
+    if a.json:
+        write_json(a.json, s)
+    if a.csv:
+        from simulator.io import write_dataframe_csv
+
+        write_dataframe_csv(a.csv, res.to_dataframe())
+    if a.plot:
+        from simulator.plotting import plot_cycle
+
+        plot_cycle(res, a.plot)
+    print(json.dumps({k: (round(v, 6) if isinstance(v, float) else v) for k, v in s.items()}))
+    return 0
+
+
+def add_simulate_parser(subparsers):
+    """``bigend simulate``: one operating point, summary JSON, CSV and figure."""
+    p = subparsers.add_parser("simulate", help="one operating point: forces, film, velocities")
+    _add_sim_args(p)
+    p.add_argument("--json", help="write the summary JSON here")
+    p.add_argument("--csv", help="write the per-sample cycle table here")
+    p.add_argument("--plot", help="write a PNG of force, film thickness and velocities")
+    p.set_defaults(func=cmd_simulate)
+    return p
+
+
+def cmd_orbit(a) -> int:
+    if a.period_deg not in (360.0, 720.0):
+        sys.stderr.write(f"bigend: error: --period-deg={a.period_deg:g} must be 360 or 720\n")
+        raise SystemExit(2)
+    from simulator.bearing.orbit import read_load_csv, solve_orbit
+    from simulator.io import write_json
+
+    try:
+        load = read_load_csv(a.load_csv, period_deg=a.period_deg)
+    except FileNotFoundError:
+        raise CLIError(f"--load-csv {a.load_csv}: no such file") from None
+    except ValueError as exc:
+        raise CLIError(f"--load-csv: {exc}") from None
+    orb = solve_orbit(
+        load,
+        journal_rpm=a.journal_rpm,
+        sleeve_rpm=a.sleeve_rpm,
+        diameter=a.diameter_mm * 1e-3,
+        length=a.length_mm * 1e-3,
+        clearance=a.clearance_um * 1e-6,
+        viscosity=a.viscosity_pas,
+        force_model=a.force_model,
+        crank_rpm=a.crank_rpm,
+    )
+    s = orb.summary()
+    if a.json:
+        write_json(a.json, s)
+    if a.plot:
+        from simulator.plotting import plot_orbit
+
+        plot_orbit(orb, a.plot, title=f"orbit: {a.load_csv}")
+    print(json.dumps(s))
+    return 0
+
+
+def add_orbit_parser(subparsers):
+    """``bigend orbit``: a bearing-only orbit under a load-diagram CSV."""
+    from simulator.bearing.films import MODEL_IDS
+
+    p = subparsers.add_parser("orbit", help="bearing-only orbit under a load-diagram CSV")
+    p.add_argument("--load-csv", required=True, help="columns crank_deg, Fx_N, Fy_N")
+    p.add_argument(
+        "--journal-rpm", type=_range("--journal-rpm", -20000, 20000, unit="rpm"), required=True
+    )
+    p.add_argument(
+        "--sleeve-rpm", type=_range("--sleeve-rpm", -20000, 20000, unit="rpm"), required=True
+    )
+    p.add_argument(
+        "--crank-rpm",
+        type=_range("--crank-rpm", 0, 20000, lo_open=True, unit="rpm"),
+        help="rate of the diagram's crank angle (default |journal-rpm|)",
+    )
+    p.add_argument("--diameter-mm", type=_range("--diameter-mm", 1, 2000, unit="mm"), required=True)
+    p.add_argument("--length-mm", type=_range("--length-mm", 0.1, 2000, unit="mm"), required=True)
+    p.add_argument(
+        "--clearance-um",
+        type=_range("--clearance-um", 0, 50000, lo_open=True, unit="um"),
+        required=True,
+    )
+    p.add_argument(
+        "--viscosity-pas", type=_range("--viscosity-pas", 1e-5, 10, unit="Pa s"), required=True
+    )
+    p.add_argument("--period-deg", type=_range("--period-deg", 360, 720), default=720.0)
+    p.add_argument("--force-model", choices=sorted(MODEL_IDS), default="short")
+    p.add_argument("--json")
+    p.add_argument("--plot")
+    p.set_defaults(func=cmd_orbit)
+    return p
+
+
+def cmd_paper(a) -> int:
+    from simulator.study.paper import run_paper
+
+    presets = ("paper", "default") if a.preset == "both" else (a.preset,)
+    summary = run_paper(
+        a.out,
+        presets=presets,
+        workers=a.workers,
+        progress=not a.no_progress,
+        knock_seeds=a.knock_seeds,
+    )
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {a.out}/table3.csv, table3.json, report.md and figures")
+    return 0
+
+
+def add_paper_parser(subparsers):
+    """``bigend paper``: the seed paper's 27-condition study."""
+    p = subparsers.add_parser(
+        "paper", help="the seed paper's 27-condition study: tables, figures, report"
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--preset", choices=("both", "paper", "default"), default="both")
+    p.add_argument(
+        "--workers",
+        type=_range("--workers", 1, 64, integer=True),
+        default=None,
+        help="worker processes (default: all cores)",
+    )
+    p.add_argument("--knock-seeds", type=_range("--knock-seeds", 0, 100, integer=True), default=3)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_paper)
+    return p
+
+
+def cmd_vibration(a) -> int:
+    from simulator.vibration.report import run_vibration
+
+    out = run_vibration(
+        a.speed_rpm,
+        a.load_nm,
+        a.clearance_um,
+        cycles=a.cycles,
+        seed=a.seed,
+        preset=a.preset,
+        json_path=a.json,
+        plot_path=a.plot,
+    )
+    print(json.dumps(out, indent=2, default=float))
+    return 0
+
+
+def add_vibration_parser(subparsers):
+    """``bigend vibration``: accelerometer signal and envelope features of one point."""
+    p = subparsers.add_parser(
+        "vibration", help="accelerometer signal and envelope features of one point"
+    )
+    p.add_argument("--speed-rpm", type=_range("--speed-rpm", 500, 6000, unit="rpm"), required=True)
+    p.add_argument("--load-nm", type=_range("--load-nm", 0, 200, unit="N m"), required=True)
+    p.add_argument(
+        "--clearance-um", type=_range("--clearance-um", 1, 2000, unit="um"), default=100.0
+    )
+    p.add_argument("--cycles", type=_range("--cycles", 1, 256, integer=True), default=16)
+    p.add_argument("--seed", type=_range("--seed", 0, 2**63 - 1, integer=True), default=0)
+    p.add_argument("--preset", choices=("paper", "default"), default="default")
+    p.add_argument("--json")
+    p.add_argument("--plot")
+    p.set_defaults(func=cmd_vibration)
+    return p
