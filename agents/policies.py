@@ -17,7 +17,7 @@ threshold  condition-based: harsh until the knock indicator ``knock_ratio`` in t
            observation exceeds ``threshold`` [-], then gentle (latched by default)
 ========== ==================================================================
 
-The knock indicator (``simulator.features``) is the peak of the cycle-averaged squared
+The knock indicator (``simulator.vibration.features``) is the peak of the cycle-averaged squared
 envelope in the monitored cylinder's window over that of the other cylinders: about 1
 for a healthy bearing, rising past 2-4 as the worn clearance makes the big end knock.
 The latch matters: a worn bearing run gently knocks less, so an unlatched rule would

@@ -239,7 +239,7 @@ WARM_LEAD_DEG = 180.0
 def se_profile(profile) -> np.ndarray:
     """The observation's cycle-averaged squared envelope against crank angle, in
     :data:`SE_PROFILE_POINTS` bins (means of the 512-point profile that
-    :func:`simulator.monitoring.observe` returns) [(m/s^2)^2]."""
+    :func:`simulator.vibration.monitoring.observe` returns) [(m/s^2)^2]."""
     prof = np.asarray(profile, dtype=np.float64)
     return prof.reshape(SE_PROFILE_POINTS, -1).mean(axis=1)
 

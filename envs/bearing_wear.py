@@ -91,7 +91,7 @@ class BearingWearEnv(gym.Env):
     ## Observation Space
 
     ``obs_mode="features"`` (default): ``Box(float32)`` of the 28 envelope features of
-    :data:`simulator.features.FEATURE_NAMES`, with finite bounds (values clipped):
+    :data:`simulator.vibration.features.FEATURE_NAMES`, with finite bounds (values clipped):
 
     | index | name | unit |
     |---|---|---|
@@ -465,7 +465,7 @@ BearingWearEnv.__doc__ += (
 
     ``"full"`` runs, every step, the coupled simulation at the unit's clearance (rtol 3e-4,
     dense output, warm-started 180 deg before the cycle from the previous step's state),
-    the mixed wear law (:func:`simulator.wear.mixed_wear_rate`) and a fresh 16-cycle
+    the mixed wear law (:func:`simulator.bearing.wear.mixed_wear_rate`) and a fresh 16-cycle
     vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
     built (wear rate within 5 % of the full simulator off the nodes, features drawn from

@@ -340,7 +340,7 @@ class ResponseTable:
     def nearest_cycle(self, speed, load, clearance, viscosity):
         """A CycleResult-like record of the nearest node's simulated cycle (``signal``).
 
-        It carries what :func:`simulator.monitoring.vibration_inputs` reads: the bearing
+        It carries what :func:`simulator.vibration.monitoring.vibration_inputs` reads: the bearing
         force, crank speed and time over the cycle, the calibrated pressure and params.
         """
         from types import SimpleNamespace

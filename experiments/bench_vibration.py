@@ -1,8 +1,8 @@
 """Time vibration synthesis + feature extraction per observation.
 
 One observation: one simulated cycle of inputs -> 16-cycle accelerometer
-record at 51.2 kHz (``simulator.vibration.synthesize``) -> feature vector
-(``simulator.features.envelope_features`` with a fixed band). The band is
+record at 51.2 kHz (``simulator.vibration.synthesis.synthesize``) -> feature vector
+(``simulator.vibration.features.envelope_features`` with a fixed band). The band is
 chosen once, outside the timing, from a healthy record by the kurtogram.
 
 Usage::

@@ -179,10 +179,10 @@ def bench_vibration(quick: bool = False) -> dict:
     """ms to turn one simulated cycle into the features of a 16-cycle observation.
 
     Default preset, 3000 rpm / 110 N m / 400 um (and the same at 2000 rpm), nominal unit,
-    band fixed beforehand (:data:`simulator.monitoring.NOMINAL_BAND_HZ`), calibrated
-    default maskers, 51.2 kHz. ``total`` times :func:`simulator.monitoring.observe`
-    itself; ``synthesis`` (inputs conversion + :func:`~simulator.vibration.synthesize`)
-    and ``analysis`` (:func:`~simulator.features.envelope_features`) are timed in a
+    band fixed beforehand (:data:`simulator.vibration.monitoring.NOMINAL_BAND_HZ`), calibrated
+    default maskers, 51.2 kHz. ``total`` times :func:`simulator.vibration.monitoring.observe`
+    itself; ``synthesis`` (inputs conversion + :func:`~simulator.vibration.synthesis.synthesize`)
+    and ``analysis`` (:func:`~simulator.vibration.features.envelope_features`) are timed in a
     separate loop of the same steps. Each after 10 warm-up observations (FRF cache,
     window masks); median over ``repeats``.
     """

@@ -439,7 +439,7 @@ class SolverParams:
     dense_output : bool
         Coupled model: interpolate the outputs between the adaptive steps (state by cubic
         Hermite, force through its step-end values) instead of stepping to every output
-        angle (:func:`simulator.dynamics.integrate_coupled`). Fewer steps where the
+        angle (:func:`simulator.dynamics.rodas.integrate_coupled`). Fewer steps where the
         output grid is finer than the error control needs; the environment's full
         fidelity uses it.
     """

@@ -318,7 +318,7 @@ def _asperity(ex, ey, P):
 
 @njit(cache=True)
 def _f52_d(lam, log_table):
-    """``simulator.wear._f52`` (same arithmetic) and its lambda-derivative (the slope of
+    """``simulator.bearing.contact._f52`` (same arithmetic) and its lambda-derivative (the slope of
     the log-linear segment; zero where the value is held or cut off)."""
     n = log_table.shape[0]
     dl = GT_LAMBDA_MAX / (n - 1)
@@ -342,7 +342,7 @@ def _f52_d(lam, log_table):
 def _asperity_d(ex, ey, P):
     """:func:`_asperity` and the radial derivative of its magnitude.
 
-    The quadrature of :func:`simulator.wear.asperity_force` term by term (same values to
+    The quadrature of :func:`simulator.bearing.contact.asperity_force` term by term (same values to
     rounding; the tests compare them), differentiated in |e| with the arc half-width.
 
     Returns

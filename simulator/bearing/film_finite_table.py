@@ -176,7 +176,7 @@ def finite_squeeze_force(ex, ey, vx, vy, R, L, c, mu):
     ``F = |F_s| (a u_hat + b u_hat_perp)`` where ``F_s`` is the short-bearing
     force (:func:`short_squeeze_force`, same arguments), ``u_hat`` its unit
     vector and ``u_hat_perp = z_hat x u_hat``.  The correction ``(a, b)`` was
-    computed once with :func:`simulator.reynolds.solve_reynolds`
+    computed once with :func:`simulator.bearing.reynolds.solve_reynolds`
     (half-Sommerfeld, Richardson-extrapolated from two grids, theta refined
     near contact) over ``eps`` in [0, 0.99945] (uniform in ``-ln(1 - eps)``),
     the angle ``delta`` of ``v_s`` from ``e`` in [0, pi] (``delta < 0`` by

@@ -38,8 +38,8 @@ def invert_squeeze(model_id, ex, ey, Fx, Fy, R, L, c, mu, vx0, vy0):
 
     Because the force is positively homogeneous of degree 1 in v_s (``J(v) v = F(v)``),
     Newton's step is ``v <- J(v)^-1 F`` with J the velocity Jacobian, here the film
-    model's own (:func:`simulator.films.squeeze_force_jac`: exact for short and finite,
-    one difference for long); it converges once the cavitation region stops moving
+    model's own (:func:`simulator.bearing.film_jacobians.squeeze_force_jac`: exact for
+    short and finite, one difference for long); it converges once the cavitation region stops moving
     (1-3 iterations from the previous step's velocity).
 
     Returns
@@ -212,7 +212,7 @@ def mobility_orbit(fx, fy, wbar, dtdk, model_id, R, L, c, mu, periods, e0x, e0y,
     substeps : int
         RK4 steps per table interval (refined locally near contact, down to 1/16 of it).
     gt : ndarray
-        Asperity-contact vector (:func:`simulator.wear.gt_vector`; ``np.zeros(1)`` for
+        Asperity-contact vector (:func:`simulator.bearing.contact.gt_vector`; ``np.zeros(1)`` for
         none): the asperities carry part of the load, the film the rest.
 
     Returns

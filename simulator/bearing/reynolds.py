@@ -1,8 +1,8 @@
 """Finite-difference solution of the 2-D Reynolds equation of a journal bearing.
 
 The reference against which the closed-form film models of
-:mod:`simulator.films` are checked, and the only model that takes a worn
-(non-round) bore.  Conventions are those of :mod:`simulator.films`: sleeve
+:mod:`simulator.bearing.films` are checked, and the only model that takes a worn
+(non-round) bore.  Conventions are those of :mod:`simulator.bearing.films`: sleeve
 centre at the origin, journal centre at ``e``, shell angle ``theta`` with
 outward normal ``n = (cos theta, sin theta)``, force returned is the force of
 the film **on the journal**.

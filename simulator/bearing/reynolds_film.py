@@ -64,7 +64,7 @@ class ReynoldsFilm:
         Radius, length, radial clearance [m] and viscosity [Pa s].
     n_theta, n_z : int
         Circumferential nodes and axial intervals (even) of
-        :func:`~simulator.reynolds.solve_reynolds`.
+        :func:`~simulator.bearing.reynolds.solve_reynolds`.
     """
 
     def __init__(self, R, L, c, mu, n_theta=REYNOLDS_N_THETA, n_z=REYNOLDS_N_Z):
@@ -226,7 +226,7 @@ class ReynoldsFilm:
 
 def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
     """Periodic mobility orbit with the FD film, RK4 in table index (as
-    :func:`simulator.dynamics.mobility_orbit`, one substep)."""
+    :func:`simulator.bearing.mobility.mobility_orbit`, one substep)."""
     from simulator.bearing.contact import _asperity
 
     n = fx.shape[0]

@@ -95,7 +95,7 @@ def _accel_ctx(ctx, y, xb, vxb, gx, gy, P, out):
 def journal_film(ex, ey, dex, dey, omega_j, omega_b, P):
     """Film, asperity (Greenwood-Tripp, when on) and contact force on the journal [N].
 
-    ``P[N_P:]`` is the asperity vector of :func:`simulator.wear.gt_vector`.
+    ``P[N_P:]`` is the asperity vector of :func:`simulator.bearing.contact.gt_vector`.
     """
     fx, fy = film_force(
         int(P[ix.MODEL_ID]),
@@ -133,7 +133,7 @@ def coupled_accel(theta, y, P, table, out):
 
     The plain right-hand side, every term evaluated from its definition (the other
     cylinders with their own sin/cos): the reference integrator
-    (:mod:`simulator.reference`) uses it. The compiled integrator evaluates the same
+    (:mod:`simulator.dynamics.reference`) uses it. The compiled integrator evaluates the same
     functions (:func:`theta_context`, :func:`film_asperity`, :func:`_accel_ctx`).
     """
     ctx = theta_context(theta, P, table, _NO_CS, False)
@@ -166,12 +166,13 @@ def _rhs_ctx(ctx, y, P, out):
 def _film_linearization(y, vsx, vsy, P, lin):
     """Film-plus-asperity force at (e, v_s) and its Jacobians, into ``lin``.
 
-    The velocity Jacobian is the film model's own (:func:`simulator.films.squeeze_force_jac`).
+    The velocity Jacobian is the film model's own
+    (:func:`simulator.bearing.film_jacobians.squeeze_force_jac`).
     The position Jacobian uses the rotational covariance of every film model and of
     the asperity force, ``G(Q e, Q v) = Q G(e, v)``: differentiating in the rotation
     angle gives ``dG/de (z x e) = z x G - dG/dv (z x v)``, so only the radial column is
     needed: analytic for the short and finite films
-    (:func:`simulator.films.squeeze_force_jac_r`) and the asperity force
+    (:func:`simulator.bearing.film_jacobians.squeeze_force_jac_r`) and the asperity force
     (:func:`_asperity_d`), one inward difference for the long film. Near the centre
     (|e| < 1e-6 c) both columns are differenced.
     """
@@ -237,7 +238,7 @@ def _coupled_jac(ctx, dctx, y, P, lin, f0, Jm, fth):
     Analytic chain rule through the kinematics, crank and rod equations, with the film
     force entering through its linearization ``lin`` (:func:`_film_linearization`).
     Two terms are differenced: the rod mass matrix in the big-end position (one more
-    :func:`~simulator.kinematics.rod_acceleration`) and, while it acts, the contact
+    :func:`~simulator.engine.kinematics.rod_acceleration`) and, while it acts, the contact
     force (four more :func:`contact_force`). ``fth`` gets d f / d theta at fixed y, by
     the same chain rule from the theta-derivatives ``dctx`` of :func:`theta_context_d`.
     """

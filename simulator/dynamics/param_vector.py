@@ -27,8 +27,8 @@ P_ATM = 101325.0  # crankcase pressure [Pa]
 def parameter_vector(params: SimulationParams, op: OperatingPoint) -> np.ndarray:
     """Pack parameters into the flat vector the compiled kernels read.
 
-    Layout: :data:`simulator.dynamics.P_NAMES`, then the asperity-contact vector of
-    :func:`simulator.wear.gt_vector`.
+    Layout: :data:`simulator.layout.P_NAMES`, then the asperity-contact vector of
+    :func:`simulator.bearing.contact.gt_vector`.
     """
     e, bp, fr, ct, co = (
         params.engine,

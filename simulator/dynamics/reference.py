@@ -53,7 +53,7 @@ def reference_cycle(
     Parameters
     ----------
     op, params : OperatingPoint, SimulationParams
-        As for :func:`simulator.cycle.simulate` (dynamics must be ``coupled``).
+        As for :func:`simulator.dynamics.cycle.simulate` (dynamics must be ``coupled``).
     theta0 : float
         Crank angle at the start [rad].
     y_start : ndarray (7,)

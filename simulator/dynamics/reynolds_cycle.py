@@ -50,7 +50,7 @@ def simulate_reynolds(
     Parameters
     ----------
     op, params : OperatingPoint, SimulationParams
-        As :func:`simulator.cycle.simulate`; ``params.options.dynamics`` must be
+        As :func:`simulator.dynamics.cycle.simulate`; ``params.options.dynamics`` must be
         ``"mobility"``.
     ncyc : int
         Cycles integrated (warm-up plus the reported one).
@@ -61,13 +61,13 @@ def simulate_reynolds(
         output [deg]; must divide 720. (The closed-form mobility default is 2 deg,
         ``SolverParams.mobility_points``; the FD film makes each stage about 1 ms.)
     initial_state : ndarray, optional
-        As for :func:`~simulator.cycle.simulate`: only ``ex, ey`` (entries 1, 2) are
+        As for :func:`~simulator.dynamics.cycle.simulate`: only ``ex, ey`` (entries 1, 2) are
         used; the centred journal otherwise.
 
     Returns
     -------
     CycleResult
-        The same fields as the mobility branch of :func:`simulator.cycle.simulate`
+        The same fields as the mobility branch of :func:`simulator.dynamics.cycle.simulate`
         (``stats`` adds the FD grid, factorizations and Newton iterations).
     """
     from simulator.dynamics.param_vector import parameter_vector

@@ -56,7 +56,7 @@ def load_torque(omega, z, P):
 def _crank_kin(st, ct, P):
     """Kinematic factors of one ideal cylinder at sin/cos of its own crank angle.
 
-    The same terms as :func:`simulator.kinematics.rigid_crank_terms`, split so that
+    The same terms as :func:`simulator.engine.kinematics.rigid_crank_terms`, split so that
     ``Q0 = qg F_gas + qv theta_dot^2`` (the generalized force is linear in the gas
     force and quadratic in the speed) and evaluated with one mass matrix.
 

@@ -172,7 +172,7 @@ def _initial_speed(P, table, omega, points=360, grid=None):
 
     The mean over a cycle shifts one-for-one with the initial speed (to first order), so
     one correction brings it within 1e-5 of the set-point; a second makes sure.
-    ``grid`` is the :func:`~simulator.dynamics.rigid_grid` of ``points`` steps from 0
+    ``grid`` is the :func:`~simulator.engine.rigid.rigid_grid` of ``points`` steps from 0
     (built here when omitted: the theta-only terms are evaluated once for all passes).
     """
     h = 4.0 * math.pi / points

@@ -435,7 +435,7 @@ def fixed_modal_bands(
     ----------
     structure_or_freqs : Structure or array_like
         An object with attributes ``freq_hz`` and ``zeta`` (e.g.
-        :class:`simulator.vibration.Structure`), or the natural frequencies [Hz].
+        :class:`simulator.vibration.structure.Structure`), or the natural frequencies [Hz].
     zeta : array_like, optional
         Modal damping ratios [-]; required when frequencies are given.
     half_widths : float

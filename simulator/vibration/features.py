@@ -184,7 +184,7 @@ def envelope_features(
     ``impulse_factor`` = peak / mean|x|, ``shape_factor`` = rms / mean|x|,
     ``clearance_factor`` = peak / mean(sqrt|x|)^2. Band RMS by Parseval in the
     selected ``band`` and in :data:`FIXED_BANDS_HZ`. The squared envelope (SE)
-    of ``band`` (:func:`simulator.envelope.squared_envelope`) is resampled to
+    of ``band`` (:func:`simulator.vibration.envelope.squared_envelope`) is resampled to
     ``samples_per_cycle`` points per 720 deg after anti-alias filtering; over
     all complete cycles, ``ses_o*`` is its normalised order spectrum
     (``2 |DFT(SE - mean)| / (n mean SE)``) at :data:`SES_ORDERS`, ``hor`` the

@@ -136,7 +136,7 @@ def _periodic_table(table: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
 
 def vibration_inputs(result) -> VibrationInputs:
-    """The simulated cycle as :class:`~simulator.vibration.VibrationInputs`.
+    """The simulated cycle as :class:`~simulator.vibration.synthesis.VibrationInputs`.
 
     The duplicated 720 deg endpoint of the ``n + 1`` point result is dropped (the cycle is
     periodic). Bearing force: the film force on the crank pin (``result.fx``, ``fy``).
@@ -183,7 +183,7 @@ def vibration_inputs(result) -> VibrationInputs:
 def rigid_joint_result(op, params=None):
     """The healthy-engine reference: the same engine with a rigid big-end joint.
 
-    Runs :func:`~simulator.cycle.simulate` with ``dynamics="mobility"``, whose ``fx, fy``
+    Runs :func:`~simulator.dynamics.cycle.simulate` with ``dynamics="mobility"``, whose ``fx, fy``
     are the rigid-joint load on the crank pin (no journal motion in the clearance, hence
     no knock), on the same crank-angle grid as the coupled model. Its knock indicator is
     the noise floor of a healthy engine.
@@ -292,7 +292,7 @@ def select_band(
 
     ``method="kurtogram"``: the engine is simulated at ``op`` with a normal (healthy)
     clearance; ``n_records`` records of ``n_cycles`` cycles are synthesised for this unit
-    (``rng``); the fast kurtogram (:func:`~simulator.envelope.fast_kurtogram`, ``nlevel``
+    (``rng``); the fast kurtogram (:func:`~simulator.vibration.envelope.fast_kurtogram`, ``nlevel``
     levels) of each is computed and the band kurtosis averaged over records; the band of
     largest mean kurtosis whose lower edge is at least ``f_min_hz`` is chosen. Averaging
     steadies the pick; ``f_min_hz`` (default 800 Hz, the lowest synthesised mode) leaves
@@ -300,7 +300,7 @@ def select_band(
     deterministic low-frequency combustion response, not of transients.
 
     ``method="modal"``: a fixed band around one structural mode, from
-    :func:`~simulator.envelope.fixed_modal_bands` applied to that one mode
+    :func:`~simulator.vibration.envelope.fixed_modal_bands` applied to that one mode
     (``f_r +/- max(5 zeta_r f_r, 200 Hz)``, not merged with its neighbours): mode
     ``mode`` (index in increasing frequency) or, if omitted, the mode with the largest
     bearing-path residue ``hypot(A_x, A_y)`` (what a hammer test on the crank pin would
@@ -414,8 +414,8 @@ def observe(
     """Features of one ``n_cycles``-cycle accelerometer record of a simulated cycle.
 
     The environment's per-step fast path: :func:`vibration_inputs`, then
-    :func:`~simulator.vibration.synthesize` (the structure caches its FRF at the DFT bins
-    per record length), then :func:`~simulator.features.envelope_features` in the unit's
+    :func:`~simulator.vibration.synthesis.synthesize` (the structure caches its FRF at the DFT bins
+    per record length), then :func:`~simulator.vibration.features.envelope_features` in the unit's
     fixed ``band`` with the cylinder windows at their firing TDCs (monitored cylinder =
     row 0). Speed and load are the operating point's set-points.
 
@@ -436,15 +436,15 @@ def observe(
     maskers : MaskerParams, optional
         Masker levels (calibrated defaults if omitted).
     return_signal : bool
-        Also return the :class:`~simulator.vibration.VibrationSignal`.
+        Also return the :class:`~simulator.vibration.synthesis.VibrationSignal`.
     return_profile : bool
         Also return the cycle-averaged squared envelope against crank angle (512
-        points per 720 deg, :func:`~simulator.features.envelope_features`).
+        points per 720 deg, :func:`~simulator.vibration.features.envelope_features`).
 
     Returns
     -------
     dict of str to float, or a tuple
-        Features keyed by :data:`~simulator.features.FEATURE_NAMES`; with either flag
+        Features keyed by :data:`~simulator.vibration.features.FEATURE_NAMES`; with either flag
         ``(features, signal)``, ``(features, profile)`` or ``(features, signal, profile)``.
     """
     b = _check_band(_band_tuple(band), fs)
@@ -562,7 +562,7 @@ def knock_table(
 
     For each speed and load: the healthy floor (:func:`rigid_joint_result`, key
     ``clearance_um = None``) and each clearance; one :func:`simulate
-    <simulator.cycle.simulate>` per entry, then :func:`knock_ratios` over ``seeds``
+    <simulator.dynamics.cycle.simulate>` per entry, then :func:`knock_ratios` over ``seeds``
     (``kwargs`` go to it).
 
     Returns

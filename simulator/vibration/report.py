@@ -77,7 +77,7 @@ def run_vibration(
     Returns
     -------
     dict
-        ``features`` (keyed by :data:`~simulator.features.FEATURE_NAMES`), ``units``
+        ``features`` (keyed by :data:`~simulator.vibration.features.FEATURE_NAMES`), ``units``
         (features and the other numeric fields), ``band_hz``, ``band_method``, ``seed``,
         ``operating_point``, ``preset``, ``n_cycles``, ``fs_hz``, ``n_samples``,
         ``duration_s``, ``record_best_band_hz`` and ``record_best_kurtosis`` (this record's

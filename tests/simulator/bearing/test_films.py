@@ -1,4 +1,4 @@
-"""Tests of the closed-form film models in :mod:`simulator.films`.
+"""Tests of the closed-form film models in :mod:`simulator.bearing.films`.
 
 Each test names the closed form or limit it checks and why its tolerance is
 what it is.  Units: SI throughout; the paper bearing R = 24 mm, L = 20 mm,

@@ -1,4 +1,4 @@
-"""Tests of the finite-difference Reynolds solver :mod:`simulator.reynolds`.
+"""Tests of the finite-difference Reynolds solver :mod:`simulator.bearing.reynolds`.
 
 Each test names the limit it checks and justifies its tolerance.
 """

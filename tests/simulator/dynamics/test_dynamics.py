@@ -209,7 +209,7 @@ def test_film_radial_derivative(model):
 
 def test_asperity_derivative_matches_wear_module():
     """The integrator's asperity force with its radial derivative gives
-    simulator.wear's force bit for bit, and the derivative agrees with central
+    simulator.bearing.wear's force bit for bit, and the derivative agrees with central
     differences to 1e-6 at the median, 1e-3 at worst (the log-linear F_5/2 table has
     slope jumps at its nodes, which a difference straddles)."""
     p = default_preset(bearing__clearance=300e-6, surface__roughness=0.45e-6)

@@ -1,4 +1,4 @@
-"""Tests of simulator.envelope on synthetic signals with closed-form answers."""
+"""Tests of simulator.vibration.envelope on synthetic signals with closed-form answers."""
 
 import math
 

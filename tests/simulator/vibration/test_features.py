@@ -1,4 +1,4 @@
-"""Tests of simulator.features against hand computations."""
+"""Tests of simulator.vibration.features against hand computations."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Tests of simulator.monitoring: simulated cycle -> vibration inputs -> features.
+"""Tests of simulator.vibration.monitoring: simulated cycle -> vibration inputs -> features.
 
 The trend checks run the real engine simulator (default preset, coupled dynamics) and
 the calibrated default maskers. All randomness is seeded, so every number here is
