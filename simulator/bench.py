@@ -60,6 +60,13 @@ def _median_time(fn, repeats):
     return statistics.median(ts)
 
 
+def _record(out, key, ref, method, **extra):
+    """Time [ms], minimum film [um] and solver statistics of a reference run, under ``key``."""
+    out["cycle_ms"][key] = 1e3 * ref["wall_s"]
+    out["hmin_um"][key] = ref["hmin_um"]
+    out[key] = {"method": method, "rtol": 1e-8, **extra, "steps": ref["steps"], "nfev": ref["nfev"]}
+
+
 def bench_simulator(quick=False) -> dict:
     """The ``simulator`` section (see the module docstring)."""
     import numpy as np
@@ -117,28 +124,14 @@ def bench_simulator(quick=False) -> dict:
         subprocess.run(cmd, check=True, env=env)
         with open(path) as fh:
             ref = json.load(fh)
-    out["cycle_ms"]["reference"] = 1e3 * ref["wall_s"]
-    out["hmin_um"]["reference"] = ref["hmin_um"]
-    out["reference"] = {
-        "method": "scipy solve_ivp Radau",
-        "rtol": 1e-8,
-        "numba_disabled": ref["numba_disabled"],
-        "steps": ref["steps"],
-        "nfev": ref["nfev"],
-    }
+    _record(out, "reference", ref, "scipy solve_ivp Radau", numba_disabled=ref["numba_disabled"])
     # the same Radau, tolerance and start, with the compiled right-hand side and the
     # analytic Jacobian (in-process; one timed run: it takes about a second)
     pc = base.with_(options__dynamics="coupled")
     refc = reference_cycle(op, pc, state[0], np.array(state[1:]), rtol=1e-8, analytic_jacobian=True)
-    out["cycle_ms"]["reference_compiled"] = 1e3 * refc["wall_s"]
-    out["hmin_um"]["reference_compiled"] = refc["hmin_um"]
-    out["reference_compiled"] = {
-        "method": "scipy solve_ivp Radau, compiled right-hand side, analytic Jacobian",
-        "rtol": 1e-8,
-        "steps": refc["steps"],
-        "nfev": refc["nfev"],
-        "njev": refc["njev"],
-    }
+    method = "scipy solve_ivp Radau, compiled right-hand side, analytic Jacobian"
+    _record(out, "reference_compiled", refc, method)
+    out["reference_compiled"]["njev"] = refc["njev"]
     out["speedup_coupled_vs_reference"] = out["cycle_ms"]["reference"] / out["cycle_ms"]["coupled"]
     out["speedup_coupled_vs_reference_compiled"] = (
         out["cycle_ms"]["reference_compiled"] / out["cycle_ms"]["coupled"]

@@ -62,12 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from simulator._validation import (
-    check_bearing_state,
-    check_choice,
-    check_finite_array,
-    check_range,
-)
+from simulator._validation import check_bearing_state, check_choice, check_finite_array, check_range
 from simulator.bearing.film_closed_form import (
     _long_pressure_nd,
     _polar,

@@ -18,11 +18,7 @@ import numpy as np
 from numba import njit
 
 from simulator import layout as ix
-from simulator.bearing.contact import (
-    GT_LAMBDA_MAX,
-    asperity_force_tab,
-    asperity_table,
-)
+from simulator.bearing.contact import GT_LAMBDA_MAX, asperity_force_tab, asperity_table
 from simulator.bearing.film_jacobians import squeeze_force_jac
 
 #: :func:`invert_squeeze` takes a last Newton step without checking its residual once the

@@ -49,12 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from simulator._validation import (
-    check_bearing_state,
-    check_choice,
-    check_finite_array,
-    check_range,
-)
+from simulator._validation import check_bearing_state, check_choice, check_finite_array, check_range
 
 __all__ = [
     "ReynoldsSolution",

@@ -21,18 +21,11 @@ import numpy as np
 from numba import njit
 
 from simulator import layout as ix
-from simulator.bearing.contact import (
-    _asperity,
-    _asperity_d,
-    contact_force,
-)
+from simulator.bearing.contact import _asperity, _asperity_d, contact_force
 from simulator.bearing.film_jacobians import squeeze_force_jac_r
 from simulator.bearing.films import film_force, squeeze_force
 from simulator.engine.crank import friction, load_torque, theta_context
-from simulator.engine.kinematics import (
-    rod_acceleration,
-    rod_mass_matrix,
-)
+from simulator.engine.kinematics import rod_acceleration, rod_mass_matrix
 
 
 @njit(cache=True)
@@ -97,19 +90,8 @@ def journal_film(ex, ey, dex, dey, omega_j, omega_b, P):
 
     ``P[N_P:]`` is the asperity vector of :func:`simulator.bearing.contact.gt_vector`.
     """
-    fx, fy = film_force(
-        int(P[ix.MODEL_ID]),
-        ex,
-        ey,
-        dex,
-        dey,
-        omega_j,
-        omega_b,
-        P[ix.BRG_R],
-        P[ix.BRG_L],
-        P[ix.BRG_C],
-        P[ix.VISC],
-    )
+    R, L, c, mu = P[ix.BRG_R], P[ix.BRG_L], P[ix.BRG_C], P[ix.VISC]
+    fx, fy = film_force(int(P[ix.MODEL_ID]), ex, ey, dex, dey, omega_j, omega_b, R, L, c, mu)
     fx *= P[ix.FILM_SCALE]
     fy *= P[ix.FILM_SCALE]
     cx, cy = contact_force(ex, ey, dex, dey, P)

@@ -15,9 +15,7 @@ import numpy as np
 from numba import njit
 
 from simulator import layout as ix
-from simulator.bearing.contact import (
-    contact_force,
-)
+from simulator.bearing.contact import contact_force
 from simulator.dynamics.coupled import (
     _accel_ctx,
     _coupled_jac,

@@ -17,9 +17,7 @@ import numpy as np
 from numba import njit
 
 from simulator import layout as ix
-from simulator.engine.kinematics import (
-    rod_mass_matrix,
-)
+from simulator.engine.kinematics import rod_mass_matrix
 
 FOUR_PI = 4.0 * math.pi
 

@@ -15,16 +15,8 @@ import numpy as np
 from numba import njit
 
 from simulator import layout as ix
-from simulator.engine.crank import (
-    _crank_kin,
-    friction,
-    gas_pressure,
-    load_torque,
-)
-from simulator.engine.kinematics import (
-    pin_kinematics,
-    rigid_bearing_load,
-)
+from simulator.engine.crank import _crank_kin, friction, gas_pressure, load_torque
+from simulator.engine.kinematics import pin_kinematics, rigid_bearing_load
 
 
 @njit(cache=True)

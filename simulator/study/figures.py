@@ -7,11 +7,7 @@ import os
 import numpy as np
 
 from simulator.plotting import _plt, mark_dead_centres, save_figure
-from simulator.study.conditions import (
-    CONDITIONS,
-    PAPER_TABLE3,
-    PAPER_U_MAX,
-)
+from simulator.study.conditions import CONDITIONS, PAPER_TABLE3, PAPER_U_MAX
 
 __all__ = [
     "write_figures",

@@ -31,12 +31,7 @@ from functools import lru_cache
 import numpy as np
 
 from simulator._validation import check_range
-from simulator.vibration.envelope import (
-    Kurtogram,
-    _check_band,
-    fast_kurtogram,
-    fixed_modal_bands,
-)
+from simulator.vibration.envelope import Kurtogram, _check_band, fast_kurtogram, fixed_modal_bands
 from simulator.vibration.features import envelope_features
 from simulator.vibration.structure import CYCLE_RAD, N_CYL, PATHS, MaskerParams, Structure
 from simulator.vibration.synthesis import VibrationInputs, synthesize
