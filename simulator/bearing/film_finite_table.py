@@ -2,9 +2,9 @@
 
 The table (``finite_table.npz`` next to this module, checked by its SHA-256) holds the
 correction ``(a, b)`` of the short-bearing force over ``u = -ln(1 - eps)``, the angle
-``delta`` of ``v_s`` from ``e`` and ``L/D``; :func:`finite_squeeze_force` interpolates it
-tricubically (Lagrange), :func:`_finite_ratio_d` adds the derivatives in delta (and, with
-``du=True``, in u) for the Jacobians, and :func:`build_finite_table` recomputes it with
+``delta`` of ``v_s`` from ``e`` and ``L/D``; :func:`_finite_ratio` interpolates it
+tricubically (Lagrange) for :func:`finite_squeeze_force`, and with ``order`` 1 and 2 adds
+the derivatives in delta and u for the Jacobians, and :func:`build_finite_table` recomputes it with
 :func:`simulator.bearing.reynolds.solve_reynolds`.
 """
 
@@ -140,36 +140,6 @@ def _ft_dmap(dlt):
 
 
 @njit(cache=True)
-def _finite_ratio(u, dlt, lam, A, B):
-    """Tricubic (Lagrange) interpolation of the (a, b) correction table."""
-    iu, u0, u1, u2, u3 = _lagr4(u, 0.0, _FT_DU, _FT_NU)
-    x, _ = _ft_dmap(dlt)
-    idl, d0, d1, d2, d3 = _lagr4(x, -1.0, _FT_DX, _FT_ND)
-    il, l0, l1, l2, l3 = _lagr4(lam, 0.2, 0.1, 9)
-    wu = (u0, u1, u2, u3)
-    wd = (d0, d1, d2, d3)
-    a = 0.0
-    b = 0.0
-    for p in range(4):
-        for q in range(4):
-            i = iu + p
-            j = idl + q
-            sa = l0 * A[i, j, il] + l1 * A[i, j, il + 1]
-            sa = sa + l2 * A[i, j, il + 2] + l3 * A[i, j, il + 3]
-            sb = l0 * B[i, j, il] + l1 * B[i, j, il + 1]
-            sb = sb + l2 * B[i, j, il + 2] + l3 * B[i, j, il + 3]
-            wpq = wu[p] * wd[q]
-            a += wpq * sa
-            b += wpq * sb
-    if u > _FT_UMAX:
-        # beyond the last row: the film is locally long, (a, b) ~ (1 - eps)
-        f = math.exp(_FT_UMAX - u)
-        a *= f
-        b *= f
-    return a, b
-
-
-@njit(cache=True)
 def finite_squeeze_force(ex, ey, vx, vy, R, L, c, mu):
     """Finite-length film force from an FD-computed impedance table.
 
@@ -216,12 +186,12 @@ def finite_squeeze_force(ex, ey, vx, vy, R, L, c, mu):
     u = -math.log1p(-eps)
     lam = L / (2.0 * R)
     if lam < 0.2:
-        a, b = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B)
+        a, b, _, _, _, _ = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 0)
         s2 = (lam / 0.2) * (lam / 0.2)
         a = 1.0 + (a - 1.0) * s2
         b = b * s2
     else:
-        a, b = _finite_ratio(u, dlt, lam, _FT_A, _FT_B)
+        a, b, _, _, _, _ = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 0)
     b *= sgn
     ux = fx / fm
     uy = fy / fm
@@ -263,26 +233,31 @@ def _lagr4_d(x, x0, dx, n):
 
 
 @njit(cache=True)
-def _finite_ratio_d(u, dlt, lam, A, B, du):
-    """:func:`_finite_ratio` and the derivatives of (a, b) in delta, and in u if ``du``.
+def _finite_ratio(u, dlt, lam, A, B, order):
+    """Tricubic (Lagrange) interpolation of the (a, b) correction table and, by
+    ``order``, its derivatives: 0 the values only, 1 also d/d delta, 2 also d/du.
 
-    One kernel for both derivative orders: the Lagrange sums over the table are shared,
-    the u-derivative weights (and their two sums) are formed only when ``du`` is true.
-    The (a, b) values are those of :func:`_finite_ratio` (same arithmetic).
+    One kernel for the three uses (the film force, its velocity Jacobian, its radial
+    derivative): the Lagrange sums over the table are shared, the derivative weights
+    and their sums are formed only at the orders that ask for them.
 
     Returns
     -------
     a, b, da, db, ua, ub : float
-        Correction, its delta-derivative [1/rad] and its u-derivative (zero unless
-        ``du``).
+        Correction, its delta-derivative [1/rad] (zero at order 0) and its
+        u-derivative (zero below order 2).
     """
-    if du:
+    if order >= 2:
         iu, u0, u1, u2, u3, h0, h1, h2, h3 = _lagr4_d(u, 0.0, _FT_DU, _FT_NU)
     else:
         iu, u0, u1, u2, u3 = _lagr4(u, 0.0, _FT_DU, _FT_NU)
         h0 = h1 = h2 = h3 = 0.0
     x, xd = _ft_dmap(dlt)
-    idl, d0, d1, d2, d3, g0, g1, g2, g3 = _lagr4_d(x, -1.0, _FT_DX, _FT_ND)
+    if order >= 1:
+        idl, d0, d1, d2, d3, g0, g1, g2, g3 = _lagr4_d(x, -1.0, _FT_DX, _FT_ND)
+    else:
+        idl, d0, d1, d2, d3 = _lagr4(x, -1.0, _FT_DX, _FT_ND)
+        g0 = g1 = g2 = g3 = 0.0
     il, l0, l1, l2, l3 = _lagr4(lam, 0.2, 0.1, 9)
     wu = (u0, u1, u2, u3)
     hu = (h0, h1, h2, h3)
@@ -298,7 +273,6 @@ def _finite_ratio_d(u, dlt, lam, A, B, du):
         for q in range(4):
             i = iu + p
             j = idl + q
-            # same arithmetic as _finite_ratio for (a, b)
             sa = l0 * A[i, j, il] + l1 * A[i, j, il + 1]
             sa = sa + l2 * A[i, j, il + 2] + l3 * A[i, j, il + 3]
             sb = l0 * B[i, j, il] + l1 * B[i, j, il + 1]
@@ -306,22 +280,24 @@ def _finite_ratio_d(u, dlt, lam, A, B, du):
             wpq = wu[p] * wd[q]
             a += wpq * sa
             b += wpq * sb
-            gpq = wu[p] * gd[q]
-            da += gpq * sa
-            db += gpq * sb
-            if du:
+            if order >= 1:
+                gpq = wu[p] * gd[q]
+                da += gpq * sa
+                db += gpq * sb
+            if order >= 2:
                 hpq = hu[p] * wd[q]
                 ua += hpq * sa
                 ub += hpq * sb
     da *= xd
     db *= xd
     if u > _FT_UMAX:
+        # beyond the last row: the film is locally long, (a, b) ~ (1 - eps)
         f = math.exp(_FT_UMAX - u)
         a *= f
         b *= f
         da *= f
         db *= f
-        if du:
+        if order >= 2:
             ua = -a
             ub = -b
     return a, b, da, db, ua, ub

@@ -26,7 +26,7 @@ from simulator.bearing.film_closed_form import (
     _short_jac_core,
     long_squeeze_force,
 )
-from simulator.bearing.film_finite_table import _FT_A, _FT_B, _finite_ratio_d
+from simulator.bearing.film_finite_table import _FT_A, _FT_B, _finite_ratio
 
 __all__ = [
     "squeeze_force_jac",
@@ -109,14 +109,14 @@ def finite_squeeze_force_jac(ex, ey, vx, vy, R, L, c, mu):
     u = -math.log1p(-eps)
     lam = L / (2.0 * R)
     if lam < 0.2:
-        a, b, da, db, _, _ = _finite_ratio_d(u, dlt, 0.2, _FT_A, _FT_B, False)
+        a, b, da, db, _, _ = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 1)
         s2 = (lam / 0.2) * (lam / 0.2)
         a = 1.0 + (a - 1.0) * s2
         b = b * s2
         da = da * s2
         db = db * s2
     else:
-        a, b, da, db, _, _ = _finite_ratio_d(u, dlt, lam, _FT_A, _FT_B, False)
+        a, b, da, db, _, _ = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 1)
     # signed delta: a(delta) = a(|delta|), b(delta) = sgn b(|delta|)
     b *= sgn
     da *= sgn
@@ -260,7 +260,7 @@ def squeeze_force_jac_r(model_id, ex, ey, vx, vy, R, L, c, mu):
     u = -math.log1p(-eps)
     lam = L / (2.0 * R)
     if lam < 0.2:
-        a, b, da, db, ua, ub = _finite_ratio_d(u, dlt, 0.2, _FT_A, _FT_B, True)
+        a, b, da, db, ua, ub = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 2)
         s2 = (lam / 0.2) * (lam / 0.2)
         a = 1.0 + (a - 1.0) * s2
         b = b * s2
@@ -269,7 +269,7 @@ def squeeze_force_jac_r(model_id, ex, ey, vx, vy, R, L, c, mu):
         ua = ua * s2
         ub = ub * s2
     else:
-        a, b, da, db, ua, ub = _finite_ratio_d(u, dlt, lam, _FT_A, _FT_B, True)
+        a, b, da, db, ua, ub = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 2)
     b *= sgn
     da *= sgn
     ub *= sgn
