@@ -32,9 +32,55 @@ from simulator.engine.combustion import calibrate_pressure
 from simulator.engine.crank import tdc_cos_sin, theta_context_d
 from simulator.params import OperatingPoint, SimulationParams, get_preset
 
-__all__ = [
-    "reference_cycle",
-]
+__all__ = ["reference_cycle", "time_domain_functions"]
+
+
+def time_domain_functions(P, table):
+    """Right-hand side and analytic Jacobian of the coupled model in the time domain.
+
+    The state is ``Y = (theta, theta_dot, ex, ey, ex_dot, ey_dot, z)``. The right-hand
+    side is the plain :func:`~simulator.dynamics.coupled.coupled_accel`; the Jacobian maps
+    the crank-angle one of the compiled integrator (``f = dy/dtheta``,
+    :func:`~simulator.dynamics.coupled._coupled_jac` with its theta column) to
+    ``dY/dt``: ``d theta/dt = theta_dot`` and ``dy/dt = theta_dot f``, so
+    ``d(dy/dt)/dy = theta_dot df/dy + f e_(theta_dot)^T`` and
+    ``d(dy/dt)/dtheta = theta_dot df/dtheta``.
+
+    Returns
+    -------
+    rhs, jac : callable
+        ``rhs(t, Y) -> (7,)`` [SI per s] and ``jac(t, Y) -> (7, 7)``, as
+        :func:`scipy.integrate.solve_ivp` takes them.
+    """
+    buf = np.empty(7)
+    cs = tdc_cos_sin(P)
+    yt = np.zeros(7)
+    f0 = np.empty(7)
+    fth = np.empty(7)
+    lin = np.empty(14)
+    Jm = np.zeros((7, 7))
+
+    def rhs(t, y):
+        coupled_accel(y[0], y[1:], P, table, buf)
+        return np.array([y[1], buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]])
+
+    def jac(t, y):
+        yt[:6] = y[1:]
+        yt[6] = t
+        ctx, dctx = theta_context_d(y[0], P, table, cs)
+        _rhs_ctx(ctx, yt, P, f0)
+        _, _, vsx, vsy = _journal_kin(ctx, yt, P)
+        _film_linearization(yt, vsx, vsy, P, lin)
+        _coupled_jac(ctx, dctx, yt, P, lin, f0, Jm, fth)
+        w = y[1]
+        J = np.zeros((7, 7))
+        J[0, 1] = 1.0
+        J[1:, 0] = w * fth[:6]
+        J[1:, 1:] = w * Jm[:6, :6]
+        J[1:, 1] += f0[:6]
+        return J
+
+    return rhs, jac
 
 
 def reference_cycle(
@@ -81,35 +127,7 @@ def reference_cycle(
     table = np.ascontiguousarray(pres.p)
     P = parameter_vector(params, op)
     c = params.bearing.clearance
-    buf = np.empty(7)
-
-    def rhs(t, y):
-        coupled_accel(y[0], y[1:], P, table, buf)
-        return np.array([y[1], buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]])
-
-    cs = tdc_cos_sin(P)
-    yt = np.zeros(7)
-    f0 = np.empty(7)
-    fth = np.empty(7)
-    lin = np.empty(14)
-    Jm = np.zeros((7, 7))
-
-    def jac(t, y):
-        """d/dY of dY/dt, Y = (theta, y[0:6]): from f = dy/dtheta, dy/dt = theta_dot f."""
-        yt[:6] = y[1:]
-        yt[6] = t
-        ctx, dctx = theta_context_d(y[0], P, table, cs)
-        _rhs_ctx(ctx, yt, P, f0)
-        _, _, vsx, vsy = _journal_kin(ctx, yt, P)
-        _film_linearization(yt, vsx, vsy, P, lin)
-        _coupled_jac(ctx, dctx, yt, P, lin, f0, Jm, fth)
-        w = y[1]
-        J = np.zeros((7, 7))
-        J[0, 1] = 1.0
-        J[1:, 0] = w * fth[:6]
-        J[1:, 1:] = w * Jm[:6, :6]
-        J[1:, 1] += f0[:6]
-        return J
+    rhs, jac = time_domain_functions(P, table)
 
     def end(t, y):
         return y[0] - (theta0 + 4.0 * math.pi)

@@ -22,7 +22,7 @@ from simulator.dynamics.coupled import (
 )
 from simulator.dynamics.cycle import simulate
 from simulator.dynamics.param_vector import parameter_vector
-from simulator.dynamics.reference import reference_cycle
+from simulator.dynamics.reference import reference_cycle, time_domain_functions
 from simulator.dynamics.rodas import _rodas_matrix, _rodas_solve
 from simulator.engine.combustion import calibrate_pressure
 from simulator.engine.crank import tdc_cos_sin, theta_context_d
@@ -46,6 +46,50 @@ def test_coupled_matches_tight_radau_reference(worst_short):
     ref = reference_cycle(r.op, r.params, th0, r.state_start, rtol=1e-8)
     assert r.hmin_um == pytest.approx(ref["hmin_um"], rel=0.01)
     assert abs(r.hmin_crank_deg - ref["hmin_crank_deg"]) < 2.0
+
+
+def test_time_domain_jacobian_is_that_of_the_time_domain_rhs(worst_short):
+    """The Jacobian handed to Radau for the benchmark's ``reference_compiled`` is the
+    derivative of the right-hand side Radau integrates (``dY/dt`` with the crank angle as
+    a state): against central differences of that right-hand side at states along the
+    simulated cycle, every column. Tolerance as for the crank-angle Jacobian above
+    (1e-6 of each row's largest scaled entry, short film): the mapping multiplies by
+    theta_dot and adds f, both exact."""
+    r = worst_short
+    op = r.op
+    _, p, table, P = _coupled_setup("short", 400e-6)
+    rhs, jac = time_domain_functions(P, table)
+    c = 400e-6
+    sc = np.array([1.0, op.omega, c, c, c * op.omega, c * op.omega, 1.0])
+    for k in range(3, 1441, 160):
+        Y = np.array(
+            [math.radians(r.crank_deg[k]) + 1e-3, r.crank_speed[k], r.ex[k], r.ey[k],
+             r.dex[k], r.dey[k], 0.01]
+        )  # fmt: skip
+        J = jac(0.0, Y)
+        Jfd = np.zeros((7, 7))
+        for j in range(7):
+            d = 1e-7 * max(abs(Y[j]), sc[j]) if j else 1e-7
+            yp, ym = Y.copy(), Y.copy()
+            yp[j] += d
+            ym[j] -= d
+            Jfd[:, j] = (rhs(0.0, yp) - rhs(0.0, ym)) / (2 * d)
+        for i in range(7):
+            ref = np.abs(Jfd[i] * sc).max()
+            assert np.abs((J[i] - Jfd[i]) * sc).max() <= 1e-6 * ref + 1e-300
+
+
+def test_radau_with_the_analytic_jacobian_solves_the_same_cycle(worst_short):
+    """``reference_compiled``: Radau at rtol 1e-8 handed that Jacobian against Radau
+    differencing the right-hand side, same equations and start. The Jacobian only steers
+    the Newton iterations and the step sequence, not the equations: hmin agrees within
+    1e-5 relative (1000 rtol: room for the global error of two step sequences, still
+    1000x inside the 1 % accuracy target of the coupled solver)."""
+    r = worst_short
+    th0 = 4 * math.pi * r.params.solver.warmup_cycles
+    fd = reference_cycle(r.op, r.params, th0, r.state_start, rtol=1e-8)
+    an = reference_cycle(r.op, r.params, th0, r.state_start, rtol=1e-8, analytic_jacobian=True)
+    assert an["hmin_um"] == pytest.approx(fd["hmin_um"], rel=1e-5)
 
 
 def test_coupled_converges_with_tolerance(worst_short):
