@@ -140,6 +140,40 @@ def _ft_dmap(dlt):
 
 
 @njit(cache=True)
+def _finite_correction(eps, dlt, L, R, order):
+    """The table correction at eccentricity ratio ``eps``, signed angle ``dlt`` of
+    ``v_s`` from ``e`` and ``L/D``, with its derivatives by ``order`` (see
+    :func:`_finite_ratio`): the table is read at ``|delta|`` (``a`` and ``d a/du`` are
+    even in delta, ``b`` and ``d a/d delta`` odd; ``d b/d delta`` even) and
+    ``L/D < 0.2`` blends quadratically to the short bearing (``a = 1, b = 0``). Shared
+    by the force and both Jacobians.
+
+    Returns
+    -------
+    a, b, da, db, ua, ub : float
+        As :func:`_finite_ratio`, at the signed delta and the actual L/D.
+    """
+    sgn = 1.0
+    if dlt < 0.0:
+        dlt = -dlt
+        sgn = -1.0
+    u = -math.log1p(-eps)
+    lam = L / (2.0 * R)
+    if lam < 0.2:
+        a, b, da, db, ua, ub = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, order)
+        s2 = (lam / 0.2) * (lam / 0.2)
+        a = 1.0 + (a - 1.0) * s2
+        b = b * s2
+        da = da * s2
+        db = db * s2
+        ua = ua * s2
+        ub = ub * s2
+    else:
+        a, b, da, db, ua, ub = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, order)
+    return a, b * sgn, da * sgn, db, ua, ub * sgn
+
+
+@njit(cache=True)
 def finite_squeeze_force(ex, ey, vx, vy, R, L, c, mu):
     """Finite-length film force from an FD-computed impedance table.
 
@@ -179,20 +213,7 @@ def finite_squeeze_force(ex, ey, vx, vy, R, L, c, mu):
     fm = math.hypot(fx, fy)
     if fm == 0.0:
         return 0.0, 0.0
-    sgn = 1.0
-    if dlt < 0.0:
-        dlt = -dlt
-        sgn = -1.0
-    u = -math.log1p(-eps)
-    lam = L / (2.0 * R)
-    if lam < 0.2:
-        a, b, _, _, _, _ = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 0)
-        s2 = (lam / 0.2) * (lam / 0.2)
-        a = 1.0 + (a - 1.0) * s2
-        b = b * s2
-    else:
-        a, b, _, _, _, _ = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 0)
-    b *= sgn
+    a, b, _, _, _, _ = _finite_correction(eps, dlt, L, R, 0)
     ux = fx / fm
     uy = fy / fm
     return fm * (a * ux - b * uy), fm * (a * uy + b * ux)

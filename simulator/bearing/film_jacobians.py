@@ -26,7 +26,7 @@ from simulator.bearing.film_closed_form import (
     _short_jac_core,
     long_squeeze_force,
 )
-from simulator.bearing.film_finite_table import _FT_A, _FT_B, _finite_ratio
+from simulator.bearing.film_finite_table import _finite_correction
 
 __all__ = [
     "squeeze_force_jac",
@@ -102,24 +102,8 @@ def finite_squeeze_force_jac(ex, ey, vx, vy, R, L, c, mu):
     """
     fx, fy, sxx, sxy, syx, syy, eps, dlt = _short_jac_core(ex, ey, vx, vy, R, L, c, mu)
     fm = math.hypot(fx, fy)
-    sgn = 1.0
-    if dlt < 0.0:
-        dlt = -dlt
-        sgn = -1.0
-    u = -math.log1p(-eps)
-    lam = L / (2.0 * R)
-    if lam < 0.2:
-        a, b, da, db, _, _ = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 1)
-        s2 = (lam / 0.2) * (lam / 0.2)
-        a = 1.0 + (a - 1.0) * s2
-        b = b * s2
-        da = da * s2
-        db = db * s2
-    else:
-        a, b, da, db, _, _ = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 1)
     # signed delta: a(delta) = a(|delta|), b(delta) = sgn b(|delta|)
-    b *= sgn
-    da *= sgn
+    a, b, da, db, _, _ = _finite_correction(eps, dlt, L, R, 1)
     jxx = a * sxx - b * syx
     jxy = a * sxy - b * syy
     jyx = a * syx + b * sxx
@@ -253,26 +237,7 @@ def squeeze_force_jac_r(model_id, ex, ey, vx, vy, R, L, c, mu):
         return fx, fy, sxx, sxy, syx, syy, drx, dry, True
     # finite (same steps as finite_squeeze_force_jac)
     fm = math.hypot(fx, fy)
-    sgn = 1.0
-    if dlt < 0.0:
-        dlt = -dlt
-        sgn = -1.0
-    u = -math.log1p(-eps)
-    lam = L / (2.0 * R)
-    if lam < 0.2:
-        a, b, da, db, ua, ub = _finite_ratio(u, dlt, 0.2, _FT_A, _FT_B, 2)
-        s2 = (lam / 0.2) * (lam / 0.2)
-        a = 1.0 + (a - 1.0) * s2
-        b = b * s2
-        da = da * s2
-        db = db * s2
-        ua = ua * s2
-        ub = ub * s2
-    else:
-        a, b, da, db, ua, ub = _finite_ratio(u, dlt, lam, _FT_A, _FT_B, 2)
-    b *= sgn
-    da *= sgn
-    ub *= sgn
+    a, b, da, db, ua, ub = _finite_correction(eps, dlt, L, R, 2)
     jxx = a * sxx - b * syx
     jxy = a * sxy - b * syy
     jyx = a * syx + b * sxx
