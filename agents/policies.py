@@ -19,7 +19,7 @@ duty       a daily duty cycle: set-points switched by the hour of the day
            (:data:`DEFAULT_DUTY_SCHEDULE`), the day's start phase drawn from ``rng``
 ========== ==================================================================
 
-The knock indicator (``simulator.features``) is the peak of the cycle-averaged squared
+The knock indicator (``simulator.vibration.features``) is the peak of the cycle-averaged squared
 envelope in the monitored cylinder's window over that of the other cylinders: about 1
 for a healthy bearing, rising past 2-4 as the worn clearance makes the big end knock.
 The latch matters: a worn bearing run gently knocks less, so an unlatched rule would
@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from simulator._validation import check_range
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = [
     "POLICIES",

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from simulator.features import FEATURE_NAMES, FEATURE_UNITS
+from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 from .backend import (
     N_FEATURES,
@@ -93,7 +93,7 @@ class BearingWearEnv(gym.Env):
     ## Observation Space
 
     ``obs_mode="features"`` (default): ``Box(float32)`` of the 28 envelope features of
-    :data:`simulator.features.FEATURE_NAMES`, with finite bounds (values clipped):
+    :data:`simulator.vibration.features.FEATURE_NAMES`, with finite bounds (values clipped):
 
     | index | name | unit |
     |---|---|---|
@@ -232,7 +232,7 @@ class BearingWearEnv(gym.Env):
             )
             self._state_end = r.state_end
             return r
-        from .vector import surrogate_response
+        from .response import surrogate_response
 
         table = self.table
         if not hasattr(table, "_packed"):
@@ -260,7 +260,7 @@ class BearingWearEnv(gym.Env):
         return r
 
     def _surrogate_signal(self, speed, load, c):
-        from simulator.monitoring import observe
+        from simulator.vibration.monitoring import observe
 
         rec = self.table.nearest_cycle(speed, load, c, self.unit.viscosity)
         _, sig = observe(
@@ -336,8 +336,11 @@ class BearingWearEnv(gym.Env):
     def _setpoint(self, action):
         if self.action_type == "discrete":
             if isinstance(action, bool | np.bool_) or not isinstance(action, int | np.integer):
-                if not (isinstance(action, np.ndarray) and action.shape == ()
-                        and np.issubdtype(action.dtype, np.integer)):
+                if not (
+                    isinstance(action, np.ndarray)
+                    and action.shape == ()
+                    and np.issubdtype(action.dtype, np.integer)
+                ):
                     raise ValueError(f"discrete action must be an integer, got {action!r}")
             k = int(action)
             if not 0 <= k < len(DISCRETE_ACTIONS):
@@ -367,7 +370,7 @@ class BearingWearEnv(gym.Env):
         hours, stochastic = reset_hours_stochastic(opts)
         self.unit = sample_unit(self.np_random, opts or None)
         self._unit_dict = asdict(self.unit)
-        from simulator.vibration import Structure
+        from simulator.vibration.structure import Structure
 
         if self.structure_mode == "nominal":
             self._structure = Structure.nominal()
@@ -380,7 +383,7 @@ class BearingWearEnv(gym.Env):
         self._done = False
         self._history = []
         if self.fidelity == "full" and self.structure_mode == "sampled":
-            from simulator.monitoring import select_band
+            from simulator.vibration.monitoring import select_band
 
             sel = select_band(self._structure, np.random.default_rng(self.unit.structure_seed))
             self._band = tuple(float(v) for v in sel.band_hz)
@@ -540,7 +543,7 @@ BearingWearEnv.__doc__ += (
 
     ``"full"`` runs, every step, the coupled simulation at the unit's clearance (rtol 3e-4,
     dense output, warm-started 180 deg before the cycle from the previous step's state),
-    the mixed wear law (:func:`simulator.wear.mixed_wear_rate`) and a fresh 16-cycle
+    the mixed wear law (:func:`simulator.bearing.wear.mixed_wear_rate`) and a fresh 16-cycle
     vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
     built (wear rate within 5 % of the full simulator off the nodes, features drawn from

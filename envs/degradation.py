@@ -664,7 +664,5 @@ def degradation_step(
             out[n, 6] = mode + 1
             continue
         # the hold's first event is the same one, mtot closer
-        out[n, 5] = _expected_time(
-            g_first - mtot, h_new, xe, drain, ageing, xinf, tau, rul_horizon
-        )
+        out[n, 5] = _expected_time(g_first - mtot, h_new, xe, drain, ageing, xinf, tau, rul_horizon)
         out[n, 6] = mode + 1

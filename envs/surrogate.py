@@ -40,7 +40,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from simulator.features import FEATURE_NAMES
+from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = ["SurrogateGrid", "ResponseTable", "GRIDS", "cache_dir"]
 
@@ -105,11 +105,11 @@ def _code_digest() -> str:
 def _node_job(args):
     """Full-simulator response at one node (runs in a worker process)."""
     (speed, load, clearance, viscosity), grid_rough, n_seeds, physics_d, node_seed = args
-    from simulator.cycle import simulate
-    from simulator.monitoring import observe
+    from simulator.bearing.wear import mixed_wear_rate
+    from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint, default_preset
-    from simulator.vibration import Structure
-    from simulator.wear import mixed_wear_rate
+    from simulator.vibration.monitoring import observe
+    from simulator.vibration.structure import Structure
 
     from .backend import se_profile
 
@@ -134,9 +134,7 @@ def _node_job(args):
     st = Structure.nominal()
     for s in range(n_seeds):
         rng = np.random.default_rng([node_seed, s])
-        f, prof = observe(
-            res, st, rng, band=band, n_cycles=n_cycles, fs=fs, return_profile=True
-        )
+        f, prof = observe(res, st, rng, band=band, n_cycles=n_cycles, fs=fs, return_profile=True)
         feats[s] = [f[k] for k in FEATURE_NAMES]
         profs.append(se_profile(prof))
     i = int(np.argmin(res.hmin))
@@ -169,7 +167,7 @@ _BAND_CACHE = {}
 def nominal_band():
     """Demodulation band of the nominal structure, fixed from a healthy baseline."""
     if "band" not in _BAND_CACHE:
-        from simulator.monitoring import NOMINAL_BAND_HZ
+        from simulator.vibration.monitoring import NOMINAL_BAND_HZ
 
         _BAND_CACHE["band"] = tuple(float(v) for v in NOMINAL_BAND_HZ)
     return _BAND_CACHE["band"]
@@ -374,12 +372,12 @@ class ResponseTable:
     def nearest_cycle(self, speed, load, clearance, viscosity):
         """A CycleResult-like record of the nearest node's simulated cycle (``signal``).
 
-        It carries what :func:`simulator.monitoring.vibration_inputs` reads: the bearing
+        It carries what :func:`simulator.vibration.monitoring.vibration_inputs` reads: the bearing
         force, crank speed and time over the cycle, the calibrated pressure and params.
         """
         from types import SimpleNamespace
 
-        from simulator.combustion import calibrate_pressure
+        from simulator.engine.combustion import calibrate_pressure
         from simulator.params import OperatingPoint, default_preset
 
         q = [speed, load, math.log(clearance), viscosity]

@@ -24,8 +24,12 @@ def main(argv=None) -> int:
     ap.add_argument("--full-max-steps", type=int, default=None)
     a = ap.parse_args(argv)
     r = benchmark_datasets(
-        a.surrogate, a.full, env_id=a.env_id, surrogate_grid=a.surrogate_grid,
-        max_episode_steps=a.max_steps, full_max_episode_steps=a.full_max_steps,
+        a.surrogate,
+        a.full,
+        env_id=a.env_id,
+        surrogate_grid=a.surrogate_grid,
+        max_episode_steps=a.max_steps,
+        full_max_episode_steps=a.full_max_steps,
         json_path=a.json,
     )
     print(json.dumps({k: r[k]["efficiency"] for k in ("surrogate", "full") if k in r}))

@@ -1,8 +1,8 @@
 """Time vibration synthesis + feature extraction per observation.
 
 One observation: one simulated cycle of inputs -> 16-cycle accelerometer
-record at 51.2 kHz (``simulator.vibration.synthesize``) -> feature vector
-(``simulator.features.envelope_features`` with a fixed band). The band is
+record at 51.2 kHz (``simulator.vibration.synthesis.synthesize``) -> feature vector
+(``simulator.vibration.features.envelope_features`` with a fixed band). The band is
 chosen once, outside the timing, from a healthy record by the kurtogram.
 
 Usage::
@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
-from simulator.envelope import fast_kurtogram
-from simulator.features import envelope_features, features_to_array
-from simulator.vibration import Structure, example_inputs, synthesize
+from simulator.vibration.envelope import fast_kurtogram
+from simulator.vibration.features import envelope_features, features_to_array
+from simulator.vibration.structure import Structure
+from simulator.vibration.synthesis import example_inputs, synthesize
 
 
 def main(argv=None) -> dict:

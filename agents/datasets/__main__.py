@@ -3,7 +3,7 @@
 
 import sys
 
-from agents.cli import _Parser
+from simulator._cli_common import _Parser
 
 from .cli import add_dataset_parser
 

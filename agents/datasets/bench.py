@@ -33,8 +33,14 @@ def _one(units, workers, fidelity, env_id, env_kwargs, seed):
         with tempfile.TemporaryDirectory(prefix="bigend-bench-ds-") as d:
             t0 = time.perf_counter()
             s = generate_dataset(
-                os.path.join(d, "ds"), units=units, seed=seed, env_id=env_id,
-                env_kwargs=env_kwargs, fidelity=fidelity, client=client, progress=False,
+                os.path.join(d, "ds"),
+                units=units,
+                seed=seed,
+                env_id=env_id,
+                env_kwargs=env_kwargs,
+                fidelity=fidelity,
+                client=client,
+                progress=False,
                 figures=False,
             )
             wall = time.perf_counter() - t0
@@ -118,7 +124,8 @@ def benchmark_datasets(
         runs = [_one(n, k, fid, env_id, kw, seed) for k in workers]
         base = runs[0]
         eff = {
-            str(r["workers"]): r["units_per_s"] / (r["workers"] / base["workers"])
+            str(r["workers"]): r["units_per_s"]
+            / (r["workers"] / base["workers"])
             / base["units_per_s"]
             for r in runs
         }

@@ -33,8 +33,8 @@ def _policy(text: str) -> str:
 
 def add_dataset_parser(subparsers):
     """Add the ``dataset`` sub-command to ``subparsers`` (an argparse sub-parsers action)."""
-    from agents.cli import _range
     from envs.surrogate import GRIDS
+    from simulator._cli_common import _range
 
     from .generate import DEFAULT_ENV_ID, FIDELITIES
 
@@ -48,7 +48,9 @@ def add_dataset_parser(subparsers):
     p.add_argument("--units", type=_range("--units", 1, 10**6, integer=True), required=True)
     p.add_argument("--out", required=True, help="dataset folder")
     p.add_argument(
-        "--policy", type=_policy, default="held",
+        "--policy",
+        type=_policy,
+        default="held",
         help="held (a set-point drawn per unit), duty (daily duty cycle), threshold "
         "(knock-threshold rule) or agent:DIR (a trained agent's folder); default held",
     )
@@ -56,18 +58,24 @@ def add_dataset_parser(subparsers):
     p.add_argument("--seed", type=_range("--seed", 0, 2**63 - 1, integer=True), default=0)
     p.add_argument("--signals", action="store_true", help="also keep raw windows (signals.h5)")
     p.add_argument(
-        "--workers", type=_range("--workers", 1, 1024, integer=True), default=2,
+        "--workers",
+        type=_range("--workers", 1, 1024, integer=True),
+        default=2,
         help="process workers of the local Dask cluster (ignored with --scheduler)",
     )
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     p.add_argument("--env-id", default=DEFAULT_ENV_ID, help=f"default {DEFAULT_ENV_ID}")
     p.add_argument("--surrogate-grid", choices=sorted(GRIDS), default="default")
     p.add_argument(
-        "--max-steps", type=_range("--max-steps", 1, 10**7, integer=True), default=None,
+        "--max-steps",
+        type=_range("--max-steps", 1, 10**7, integer=True),
+        default=None,
         help="episode time limit in steps (default: the env registration's)",
     )
     p.add_argument(
-        "--batch-size", type=_range("--batch-size", 1, 10**6, integer=True), default=None,
+        "--batch-size",
+        type=_range("--batch-size", 1, 10**6, integer=True),
+        default=None,
         help="units per Dask task (default automatic)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

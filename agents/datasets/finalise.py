@@ -65,8 +65,13 @@ def _write_signals(root: str, n: int, sides: list[dict]) -> None:
         for u in range(n):
             x = np.load(L.signal_shard_path(root, u), allow_pickle=False)
             g.create_dataset(
-                f"unit-{u:05d}", data=x, chunks=(1, x.shape[1]), compression="gzip",
-                compression_opts=4, shuffle=True, track_times=False,
+                f"unit-{u:05d}",
+                data=x,
+                chunks=(1, x.shape[1]),
+                compression="gzip",
+                compression_opts=4,
+                shuffle=True,
+                track_times=False,
             )
             index[u] = (u, first, x.shape[0])
             first += x.shape[0]
@@ -133,8 +138,21 @@ def finalise(root: str, req: dict, sch: list[dict], figures: bool = True) -> dic
         "counts": counts,
         "split_fractions": L.SPLIT_FRACTIONS,
         "units": [
-            {k: s[k] for k in ("unit", "seed", "rows", "life_h", "failure", "censored",
-                               "sha256", "policy", "unit_params") if k in s}
+            {
+                k: s[k]
+                for k in (
+                    "unit",
+                    "seed",
+                    "rows",
+                    "life_h",
+                    "failure",
+                    "censored",
+                    "sha256",
+                    "policy",
+                    "unit_params",
+                )
+                if k in s
+            }
             for s in sides
         ],
         "files": {
@@ -190,7 +208,8 @@ def dataset_card(meta: dict) -> str:
         )
     if meta["files"]["figures"]:
         lines.append(
-            "* `figures/`: " + ", ".join(f"`{f}`" for f in meta["files"]["figures"])
+            "* `figures/`: "
+            + ", ".join(f"`{f}`" for f in meta["files"]["figures"])
             + " (clearance and knock indicator against hours for a sample of units; "
             "histograms of lives and failure modes)."
         )
@@ -209,15 +228,14 @@ def dataset_card(meta: dict) -> str:
     lines += [
         "",
         "`failure` is the empty string on every row but a failed unit's last one (v0's "
-        "`\"\"` and v1's `None` are both stored as `\"\"`). `rul_realised_h` = the unit's "
+        '`""` and v1\'s `None` are both stored as `""`). `rul_realised_h` = the unit\'s '
         "last `operating_hours` minus this row's: the realised RUL when the unit failed, "
         "the time to censoring otherwise (`censored`). `rul_h` is the env's model RUL at "
         "the held set-point, not the realised one.",
         "",
         "## Seeds",
         "",
-        f"{meta['seeds']['derivation']}. Same seed, same files, whatever the number of "
-        "workers.",
+        f"{meta['seeds']['derivation']}. Same seed, same files, whatever the number of workers.",
         "",
     ]
     return "\n".join(lines)

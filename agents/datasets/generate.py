@@ -231,7 +231,7 @@ def _warm(req: dict) -> None:
     import envs.bearing_wear  # noqa: F401
     import envs.surrogate  # noqa: F401
     import envs.vector  # noqa: F401
-    import simulator.monitoring  # noqa: F401
+    import simulator.vibration.monitoring  # noqa: F401
 
     key = json.dumps([req["env_id"], req["env_kwargs"]], sort_keys=True)
     with _WARM_LOCK:
@@ -464,8 +464,13 @@ def generate_dataset(
     t0 = time.perf_counter()
     root = os.path.abspath(os.fspath(out_dir))
     req = normalise_request(
-        units=units, seed=seed, policy=policy, env_id=env_id, env_kwargs=env_kwargs,
-        fidelity=fidelity, signals=signals,
+        units=units,
+        seed=seed,
+        policy=policy,
+        env_id=env_id,
+        env_kwargs=env_kwargs,
+        fidelity=fidelity,
+        signals=signals,
     )
     if client is None and scheduler is None:
         workers = _check_int("workers", workers, 1, 1024)
@@ -488,8 +493,16 @@ def generate_dataset(
     failed: dict[int, str] = {}
     if todo:
         failed = _run_on_dask(
-            req, root, sch, todo, workers=workers, scheduler=scheduler, client=client,
-            batch_size=batch_size, retries=retries, progress=progress,
+            req,
+            root,
+            sch,
+            todo,
+            workers=workers,
+            scheduler=scheduler,
+            client=client,
+            batch_size=batch_size,
+            retries=retries,
+            progress=progress,
         )
     summary = {
         "out": root,
@@ -534,8 +547,9 @@ def _check_env_id(env_id: str) -> None:
         raise ValueError(f"env_id={env_id!r} is not registered; registered bigend ids: {known}")
 
 
-def _run_on_dask(req, root, sch, todo, *, workers, scheduler, client, batch_size, retries,
-                 progress) -> dict[int, str]:
+def _run_on_dask(
+    req, root, sch, todo, *, workers, scheduler, client, batch_size, retries, progress
+) -> dict[int, str]:
     """Submit ``todo`` in batches and wait; returns ``{unit: error}`` of failed tasks."""
     from distributed import Client, LocalCluster, as_completed
 
@@ -546,7 +560,9 @@ def _run_on_dask(req, root, sch, todo, *, workers, scheduler, client, batch_size
                 client = own_client = Client(scheduler)
             else:
                 own_cluster = LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True,
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
                     dashboard_address=":0",
                 )
                 client = own_client = Client(own_cluster)
@@ -557,8 +573,14 @@ def _run_on_dask(req, root, sch, todo, *, workers, scheduler, client, batch_size
         futures = {}
         for b in batches:
             f = client.submit(
-                run_units, req, b, root, sch, key=f"bigend-dataset-{key}-{b[0]:06d}-{b[-1]:06d}",
-                pure=False, retries=retries,
+                run_units,
+                req,
+                b,
+                root,
+                sch,
+                key=f"bigend-dataset-{key}-{b[0]:06d}-{b[-1]:06d}",
+                pure=False,
+                retries=retries,
             )
             futures[f] = b
         bar = None

@@ -37,7 +37,7 @@ import tempfile
 
 import numpy as np
 
-from simulator.features import FEATURE_NAMES, FEATURE_UNITS
+from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 __all__ = [
     "UNITS_DIR",
@@ -92,8 +92,12 @@ GROUND_TRUTH = (
     ("hmin_um", "um", "minimum oil-film thickness over the engine cycle"),
     ("wear_rate_mm3_h", "mm^3/h", "wear volume rate at this step, per env hour"),
     ("event_state", "-", "event state, 1 when new, falling to 0 at failure (ProgPy sense)"),
-    ("rul_h", "h", "model RUL: hours to the clearance limit at the held set-point "
-     "from the true state (capped at 1e9)"),
+    (
+        "rul_h",
+        "h",
+        "model RUL: hours to the clearance limit at the held set-point "
+        "from the true state (capped at 1e9)",
+    ),
     ("failure_mode_next", "-", "failure mode the unit heads for (v1 env; absent from v0)"),
     ("energy_kwh", "kWh", "energy delivered in the step that led to this row (0 at step 0)"),
 )
@@ -107,16 +111,30 @@ _FIXED = (
     ("unit", "int32", "-", "unit index (0 .. units-1)"),
     ("step", "int32", "-", "step index; 0 is the observation after reset"),
     ("operating_hours", "float64", "h", "env operating hours at this row"),
-    ("speed_rpm", "float64", "rpm", "commanded engine speed of the step that led to this "
-     "row (the mid set-point at step 0)"),
+    (
+        "speed_rpm",
+        "float64",
+        "rpm",
+        "commanded engine speed of the step that led to this row (the mid set-point at step 0)",
+    ),
     ("load_nm", "float64", "N m", "commanded brake torque of the step that led to this row"),
 )
 
 _TAIL = (
-    ("failure", "string", "-", "failure event at the failure step (one of the env's modes, "
-     "e.g. clearance_limit, film_collapse); the empty string on every other row"),
-    ("rul_realised_h", "float64", "h", "hours from this row to the unit's actual failure, "
-     "or to its censoring time when it never failed (0 on the last row)"),
+    (
+        "failure",
+        "string",
+        "-",
+        "failure event at the failure step (one of the env's modes, "
+        "e.g. clearance_limit, film_collapse); the empty string on every other row",
+    ),
+    (
+        "rul_realised_h",
+        "float64",
+        "h",
+        "hours from this row to the unit's actual failure, "
+        "or to its censoring time when it never failed (0 on the last row)",
+    ),
     ("censored", "bool", "-", "the unit was truncated (time limit) without failing"),
 )
 
@@ -293,8 +311,10 @@ def draw_splits(seed: int, n_units: int) -> dict[str, list[int]]:
     test = perm[:n_test]
     val = perm[n_test : n_test + n_val]
     train = perm[n_test + n_val :]
-    return {k: sorted(int(u) for u in v) for k, v in
-            (("train", train), ("validation", val), ("test", test))}
+    return {
+        k: sorted(int(u) for u in v)
+        for k, v in (("train", train), ("validation", val), ("test", test))
+    }
 
 
 def draw_truncation_step(seed: int, unit: int, last_step: int) -> int:

@@ -87,10 +87,18 @@ def load_dataset(path) -> RunToFailureData:
     frame = pa.concat_tables(tables).to_pandas() if tables else pd.DataFrame()
     test_rul = pd.read_csv(
         os.path.join(root, L.TEST_RUL_FILE),
-        dtype={"unit": "int64", "truncation_step": "int64", "operating_hours": "float64",
-               "rul_h": "float64", "censored": "bool"},
+        dtype={
+            "unit": "int64",
+            "truncation_step": "int64",
+            "operating_hours": "float64",
+            "rul_h": "float64",
+            "censored": "bool",
+        },
     )
     return RunToFailureData(
-        frame=frame, meta=meta, splits=splits, test_rul=test_rul,
+        frame=frame,
+        meta=meta,
+        splits=splits,
+        test_rul=test_rul,
         feature_columns=list(meta["feature_columns"]),
     )

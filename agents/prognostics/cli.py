@@ -20,7 +20,7 @@ MODEL_CHOICES = ("mlp", "sequence", "health-index")
 
 
 def _cli():
-    from agents.cli import CLIError, _range
+    from simulator._cli_common import CLIError, _range
 
     return CLIError, _range
 
@@ -220,7 +220,7 @@ def cmd_evaluate_rul(args) -> int:
 
 
 def _standalone_parser():  # for tests and ``python -m agents.prognostics.cli``
-    from agents.cli import _Parser
+    from simulator._cli_common import _Parser
 
     ap = _Parser(prog="bigend")
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)

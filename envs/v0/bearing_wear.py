@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from simulator.features import FEATURE_NAMES, FEATURE_UNITS
+from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 from .backend import (
     N_FEATURES,
@@ -91,7 +91,7 @@ class BearingWearEnv(gym.Env):
     ## Observation Space
 
     ``obs_mode="features"`` (default): ``Box(float32)`` of the 28 envelope features of
-    :data:`simulator.features.FEATURE_NAMES`, with finite bounds (values clipped):
+    :data:`simulator.vibration.features.FEATURE_NAMES`, with finite bounds (values clipped):
 
     | index | name | unit |
     |---|---|---|
@@ -207,7 +207,7 @@ class BearingWearEnv(gym.Env):
             )
             self._state_end = r.state_end
             return r
-        from .vector import surrogate_response
+        from ..response import surrogate_response
 
         table = self.table
         if not hasattr(table, "_packed"):
@@ -235,7 +235,7 @@ class BearingWearEnv(gym.Env):
         return r
 
     def _surrogate_signal(self, speed, load, c):
-        from simulator.monitoring import observe
+        from simulator.vibration.monitoring import observe
 
         rec = self.table.nearest_cycle(speed, load, c, self.unit.viscosity)
         _, sig = observe(
@@ -322,7 +322,7 @@ class BearingWearEnv(gym.Env):
             raise TypeError(f"options must be a mapping, got {type(options).__name__}")
         self.unit = sample_unit(self.np_random, dict(options) if options else None)
         self._unit_dict = asdict(self.unit)
-        from simulator.vibration import Structure
+        from simulator.vibration.structure import Structure
 
         if self.structure_mode == "nominal":
             self._structure = Structure.nominal()
@@ -334,7 +334,7 @@ class BearingWearEnv(gym.Env):
         self._failure = ""
         self._history = []
         if self.fidelity == "full" and self.structure_mode == "sampled":
-            from simulator.monitoring import select_band
+            from simulator.vibration.monitoring import select_band
 
             sel = select_band(self._structure, np.random.default_rng(self.unit.structure_seed))
             self._band = tuple(float(v) for v in sel.band_hz)
@@ -465,7 +465,7 @@ BearingWearEnv.__doc__ += (
 
     ``"full"`` runs, every step, the coupled simulation at the unit's clearance (rtol 3e-4,
     dense output, warm-started 180 deg before the cycle from the previous step's state),
-    the mixed wear law (:func:`simulator.wear.mixed_wear_rate`) and a fresh 16-cycle
+    the mixed wear law (:func:`simulator.bearing.wear.mixed_wear_rate`) and a fresh 16-cycle
     vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
     built (wear rate within 5 % of the full simulator off the nodes, features drawn from

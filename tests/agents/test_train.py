@@ -10,7 +10,6 @@ import pandas as pd
 import pytest
 import yaml
 
-from agents.cli import _Parser
 from agents.train import (
     CONFIG_FILE,
     EPISODES_FILE,
@@ -24,7 +23,8 @@ from agents.train import (
     train,
 )
 from envs import ENV_ID_V0 as ENV_ID
-from simulator.features import FEATURE_NAMES
+from simulator._cli_common import _Parser
+from simulator.vibration.features import FEATURE_NAMES
 
 
 def test_run_folder_is_complete(trained_run):

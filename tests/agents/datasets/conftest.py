@@ -35,8 +35,14 @@ def reference(client, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("ref") / "ds"
     s = generate_dataset(
-        out, units=N_KILL, seed=SEED, env_id=ENV_ID, env_kwargs=ENV_KWARGS, client=client,
-        batch_size=1, progress=False,
+        out,
+        units=N_KILL,
+        seed=SEED,
+        env_id=ENV_ID,
+        env_kwargs=ENV_KWARGS,
+        client=client,
+        batch_size=1,
+        progress=False,
     )
     assert s["complete"] and s["new"] == N_KILL
     return out

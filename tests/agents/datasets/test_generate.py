@@ -29,8 +29,9 @@ REPO = Path(__file__).resolve().parents[3]
 def _files(root):
     root = Path(root)
     return sorted(
-        str(p.relative_to(root)) for p in root.rglob("*") if p.is_file()
-        and not p.name.startswith(".tmp-")
+        str(p.relative_to(root))
+        for p in root.rglob("*")
+        if p.is_file() and not p.name.startswith(".tmp-")
     )
 
 
@@ -76,14 +77,30 @@ def test_schema_in_meta_matches_the_files(reference):
     meta = json.loads((Path(reference) / L.META_FILE).read_text())
     sch = meta["schema"]
     names = [c["column"] for c in sch]
-    types = {"int32": "int32", "float64": "double", "float32": "float", "string": "string",
-             "bool": "bool"}
+    types = {
+        "int32": "int32",
+        "float64": "double",
+        "float32": "float",
+        "string": "string",
+        "bool": "bool",
+    }
     for u in range(N_KILL):
         s = pq.read_schema(L.shard_path(reference, u))
         assert s.names == names
         assert [str(s.field(n).type) for n in names] == [types[c["dtype"]] for c in sch]
-    for col in ("unit", "step", "operating_hours", "speed_rpm", "load_nm", "clearance_um",
-                "event_state", "rul_h", "rul_realised_h", "failure", "censored"):
+    for col in (
+        "unit",
+        "step",
+        "operating_hours",
+        "speed_rpm",
+        "load_nm",
+        "clearance_um",
+        "event_state",
+        "rul_h",
+        "rul_realised_h",
+        "failure",
+        "censored",
+    ):
         assert col in names
     assert all(c["unit"] and c["meaning"] for c in sch)
     card = (Path(reference) / L.CARD_FILE).read_text()
@@ -194,8 +211,14 @@ def test_killed_worker_is_replaced_and_every_unit_written_once(client, reference
 
     def run():
         res["s"] = generate_dataset(
-            out, units=N_KILL, seed=SEED, env_id=ENV_ID, env_kwargs=ENV_KWARGS,
-            client=client, batch_size=1, progress=False,
+            out,
+            units=N_KILL,
+            seed=SEED,
+            env_id=ENV_ID,
+            env_kwargs=ENV_KWARGS,
+            client=client,
+            batch_size=1,
+            progress=False,
         )
 
     th = threading.Thread(target=run)
@@ -219,10 +242,27 @@ def test_killed_worker_is_replaced_and_every_unit_written_once(client, reference
 
 def _cli(out, extra=()):
     return [
-        sys.executable, "-m", "agents.datasets", "--units", str(N_KILL), "--out", str(out),
-        "--seed", str(SEED), "--env-id", ENV_ID, "--surrogate-grid", "coarse",
-        "--max-steps", str(ENV_KWARGS["max_episode_steps"]), "--workers", "2",
-        "--batch-size", "1", "--no-progress", *extra,
+        sys.executable,
+        "-m",
+        "agents.datasets",
+        "--units",
+        str(N_KILL),
+        "--out",
+        str(out),
+        "--seed",
+        str(SEED),
+        "--env-id",
+        ENV_ID,
+        "--surrogate-grid",
+        "coarse",
+        "--max-steps",
+        str(ENV_KWARGS["max_episode_steps"]),
+        "--workers",
+        "2",
+        "--batch-size",
+        "1",
+        "--no-progress",
+        *extra,
     ]
 
 
@@ -233,8 +273,14 @@ def test_killed_driver_then_rerun_gives_the_same_files(reference, tmp_path):
     finished units are not redone) and leaves exactly the files of one uninterrupted run."""
     out = tmp_path / "ds"
     env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
-    p = subprocess.Popen(_cli(out), cwd=REPO, env=env, start_new_session=True,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p = subprocess.Popen(
+        _cli(out),
+        cwd=REPO,
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     t0 = time.monotonic()
     while _shards_present(out) < 2 and time.monotonic() - t0 < 90 and p.poll() is None:
         time.sleep(0.005)
@@ -272,7 +318,12 @@ def test_corrupt_or_partial_shards_are_detected_and_redone(client, reference, tm
     sch = json.loads((Path(reference) / L.META_FILE).read_text())["schema"]
     assert [L.verify_shard(out, u, sch) is None for u in range(4)] == [True, True, True, False]
     s = generate_dataset(
-        out, units=N_KILL, seed=SEED, env_id=ENV_ID, env_kwargs=ENV_KWARGS, client=client,
+        out,
+        units=N_KILL,
+        seed=SEED,
+        env_id=ENV_ID,
+        env_kwargs=ENV_KWARGS,
+        client=client,
         progress=False,
     )
     assert s["new"] == 3 and s["resumed"] == N_KILL - 3
@@ -284,11 +335,19 @@ def test_a_different_request_is_refused(reference, tmp_path):
     differs, and nothing is written; so is a non-empty folder that is no dataset."""
     before = {f: (Path(reference) / f).stat().st_mtime_ns for f in _files(reference)}
     with pytest.raises(DatasetRequestError, match=r"seed: 11 there, 12 now"):
-        generate_dataset(reference, units=N_KILL, seed=12, env_id=ENV_ID, env_kwargs=ENV_KWARGS,
-                         progress=False)
+        generate_dataset(
+            reference, units=N_KILL, seed=12, env_id=ENV_ID, env_kwargs=ENV_KWARGS, progress=False
+        )
     with pytest.raises(DatasetRequestError, match=r"policy"):
-        generate_dataset(reference, units=N_KILL, seed=SEED, policy="duty", env_id=ENV_ID,
-                         env_kwargs=ENV_KWARGS, progress=False)
+        generate_dataset(
+            reference,
+            units=N_KILL,
+            seed=SEED,
+            policy="duty",
+            env_id=ENV_ID,
+            env_kwargs=ENV_KWARGS,
+            progress=False,
+        )
     assert {f: (Path(reference) / f).stat().st_mtime_ns for f in _files(reference)} == before
     (tmp_path / "x.txt").write_text("mine")
     with pytest.raises(DatasetRequestError, match="not a dataset folder"):
@@ -312,8 +371,17 @@ def test_duty_policy_and_signals(client, tmp_path):
 
     out = tmp_path / "ds"
     kw = {"surrogate_grid": "coarse", "max_episode_steps": 6}
-    s = generate_dataset(out, units=3, seed=5, policy="duty", env_id=ENV_ID, env_kwargs=kw,
-                         signals=True, client=client, progress=False)
+    s = generate_dataset(
+        out,
+        units=3,
+        seed=5,
+        policy="duty",
+        env_id=ENV_ID,
+        env_kwargs=kw,
+        signals=True,
+        client=client,
+        progress=False,
+    )
     assert s["complete"]
     d = load_dataset(out)
     sched = {(sp, ld) for _, sp, ld in DEFAULT_DUTY_SCHEDULE}
@@ -341,8 +409,10 @@ def test_cli_argument_errors_exit_2_with_one_line(tmp_path, capsys):
     for argv, pat in (
         (["--units", "0", "--out", str(tmp_path)], "--units=0 is out of range"),
         (["--units", "2", "--out", str(tmp_path), "--workers", "0"], "--workers=0"),
-        (["--units", "2", "--out", str(tmp_path), "--policy", "agent:/nonexistent"],
-         "not a trained agent's folder"),
+        (
+            ["--units", "2", "--out", str(tmp_path), "--policy", "agent:/nonexistent"],
+            "not a trained agent's folder",
+        ),
         (["--units", "2", "--out", str(tmp_path), "--policy", "bold"], "choose one of"),
     ):
         with pytest.raises(SystemExit) as e:

@@ -6,7 +6,7 @@ the ranges, so that lives span tens of 0.25-h steps), run until failure; units t
 the 300-step limit without failing are skipped (their RUL is censored), drawing more. The
 ground truth comes from ``info``; ``rul_realised_h`` is the hours left to the unit's failure
 step. The observation's 28 features are the feature columns (named from
-``simulator.features.FEATURE_NAMES``, the only import of it in these tests).
+``simulator.vibration.features.FEATURE_NAMES``, the only import of it in these tests).
 """
 
 import numpy as np
@@ -25,7 +25,7 @@ def rollout_units(env_id, n_units, seed, env_kwargs):
     import gymnasium as gym
 
     import envs  # noqa: F401
-    from simulator.features import FEATURE_NAMES
+    from simulator.vibration.features import FEATURE_NAMES
 
     env = gym.make(env_id, max_episode_steps=MAX_STEPS, **env_kwargs)
     rng = np.random.default_rng(seed)
