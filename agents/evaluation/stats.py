@@ -12,7 +12,10 @@ deterministic baseline has one row), a column per held-out unit. Units are group
   ``scipy.stats.trim_mean(x, 0.25)``).
 * Stratified bootstrap (rliable's ``StratifiedBootstrap``): each replicate resamples the
   runs with replacement and, within each task, its units with replacement, so every task
-  keeps its size; the percentile interval of the replicates is the CI.
+  keeps its size; the percentile interval of the replicates is the CI. Resampling both
+  dimensions (the "pigeonhole" bootstrap, Owen 2007, Ann. Appl. Stat. 1(2)) is
+  conservative: the seed-by-unit residual is counted once per dimension (on i.i.d.
+  scores the variance is about doubled), so a CI that excludes 0 is a safe claim.
 * :func:`probability_of_improvement`: ``P(X > Y)`` in the Mann-Whitney form,
   ``mean_{i,j} [x_i > y_j] + 0.5 [x_i = y_j]`` over the runs of X and Y on the same unit,
   averaged over units (rliable averages over tasks; here every unit is compared with

@@ -89,23 +89,38 @@ def test_same_generator_seed_same_interval():
         iqm_ci(x, rng=7)
 
 
-def test_bootstrap_ci_coverage_of_a_known_centre():
-    """Coverage of the 95 % stratified bootstrap CI of the IQM on synthetic data:
-    scores N(mu, 1), 4 runs x 40 units in 4 tasks; the population IQM of a symmetric
-    distribution is its centre mu. Over M = 300 independent data sets the coverage
-    estimate has binomial standard error sqrt(0.95 * 0.05 / 300) = 0.0126; the
-    percentile bootstrap at n = 160 under-covers by about 1 % (Efron & Tibshirani 1993,
-    ch. 13), so the band 0.95 +- (3 x 0.0126 + 0.01) = +- 0.048 fails with probability
-    below 0.3 % if the interval is right, and catches a 90 % or 99 % interval."""
-    rng = np.random.default_rng(12345)
-    mu, M = 3.0, 300
-    groups = np.repeat(np.arange(4), 10)
+def _coverage(n_runs, n_units, M, seed):
+    rng = np.random.default_rng(seed)
+    mu = 3.0
+    groups = np.repeat(np.arange(4), n_units // 4)
     hits = 0
     for _ in range(M):
-        x = mu + rng.standard_normal((4, 40))
+        x = mu + rng.standard_normal((n_runs, n_units))
         _, (lo, hi) = iqm_ci(x, groups, rng=rng, n_boot=600)
         hits += lo <= mu <= hi
-    assert abs(hits / M - 0.95) < 0.048
+    return hits / M
+
+
+def test_bootstrap_ci_coverage_of_a_known_centre():
+    """Coverage of the 95 % stratified bootstrap CI of the IQM, one run x 160 normal
+    units N(mu, 1) in 4 tasks (the unit resampling alone): the population IQM of a
+    symmetric distribution is its centre mu. Over M = 300 independent data sets the
+    coverage estimate has binomial standard error sqrt(0.95 * 0.05 / 300) = 0.0126; the
+    percentile bootstrap at n = 160 under-covers by about 1 % (Efron & Tibshirani 1993,
+    ch. 13), so the band 0.95 +- (3 x 0.0126 + 0.01) = +- 0.048 fails with probability
+    below 0.3 % if the interval is right, and catches a 90 % or a 99 % interval."""
+    assert abs(_coverage(1, 160, 300, 12345) - 0.95) < 0.048
+
+
+def test_two_way_bootstrap_is_conservative_on_iid_scores():
+    """Resampling runs and units together (the pigeonhole bootstrap, Owen 2007, Ann.
+    Appl. Stat. 1(2)) counts the residual variance once per dimension: on i.i.d. scores
+    (4 runs x 40 units) its variance is about twice the true one, so the nominal 95 %
+    interval covers with probability 2 Phi(1.96 sqrt 2) - 1 = 0.9946. The estimate over
+    300 data sets has standard error sqrt(0.9946 x 0.0054 / 300) = 0.0042: a coverage
+    under 0.975 (more than 4.6 standard errors low) would mean the runs or the units
+    are not resampled; the protocol's intervals are conservative, never liberal."""
+    assert _coverage(4, 40, 300, 54321) > 0.975
 
 
 def test_difference_ci_sign_and_paired_units():
