@@ -44,9 +44,10 @@ __all__ = [
     "cmd_train",
 ]
 
-#: Algorithms by name (stable_baselines3 class names); each needs ``hyperparams/<name>.yml``
-#: or an explicit ``hyperparams_path``.
-ALGOS = ("ppo", "a2c", "sac")
+#: Algorithms by name (stable_baselines3 class names, and sb3-contrib's ``RecurrentPPO``
+#: as ``recurrentppo``); each needs ``hyperparams/<name>.yml`` or an explicit
+#: ``hyperparams_path``.
+ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 
 #: ``info`` entries the Monitor records at each episode end.
 INFO_KEYWORDS = ("clearance_um", "wear_volume_mm3", "operating_hours", "failure")
@@ -61,6 +62,23 @@ MODEL_FILE = "model.zip"
 VECNORM_FILE = "vecnormalize.pkl"
 CONFIG_FILE = "config.yml"
 EPISODES_FILE = "episodes.csv"
+EVALUATIONS_FILE = "evaluations.csv"
+
+#: First reset seed of the validation units of the periodic evaluation during training
+#: (``eval_freq``): seeds ``EVAL_SEED_START .. + eval_units - 1``, disjoint from the
+#: protocol's baseline-tuning and held-out ranges (``agents.evaluation.protocol``).
+EVAL_SEED_START = 500_000
+
+#: Columns of ``evaluations.csv``.
+EVALUATION_COLUMNS = (
+    "timesteps",
+    "energy_kwh_mean",
+    "energy_kwh_iqm",
+    "return_kwh_mean",
+    "failure_rate",
+    "life_h_mean",
+    "n_units",
+)
 
 
 # ---------------------------------------------------------------------- hyperparameters
@@ -278,16 +296,96 @@ def _episode_stats_callback_class():
     return EpisodeStatsCallback
 
 
+@functools.cache
+def _periodic_eval_callback_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class PeriodicEvalCallback(BaseCallback):
+        """Deterministic evaluation on fixed validation units every ``eval_freq`` steps.
+
+        The model acts deterministically, on observations normalised with the training
+        VecNormalize's current statistics (not updated by the evaluation), on units
+        ``eval_seed .. eval_seed + n_units - 1`` of the training env id and kwargs (the
+        batched vector env where it applies: :class:`agents.evaluation.runner.UnitRunner`).
+        Each evaluation appends a row of :data:`EVALUATION_COLUMNS` to ``self.rows`` and
+        rewrites ``path`` atomically; one more runs at the end of training.
+        """
+
+        def __init__(self, env_id, env_kwargs, eval_freq, n_units, eval_seed, path):
+            super().__init__(0)
+            self.env_id = env_id
+            self.env_kwargs = dict(env_kwargs)
+            self.eval_freq = int(eval_freq)
+            self.seeds = list(range(int(eval_seed), int(eval_seed) + int(n_units)))
+            self.path = path
+            self.rows: list[dict] = []
+            self._next = self.eval_freq
+            self._runner = None
+
+        def _evaluate(self):
+            import numpy as np
+            from stable_baselines3.common.vec_env import VecNormalize
+
+            from simulator.io import write_dataframe_csv
+
+            from .evaluation.runner import SB3Policy, UnitRunner
+            from .evaluation.stats import iqm
+
+            if self._runner is None:
+                self._runner = UnitRunner(self.env_id, self.env_kwargs)
+            vn = self.training_env if isinstance(self.training_env, VecNormalize) else None
+            df, _ = self._runner.run(self.seeds, SB3Policy(self.model, vn))
+            e = df["energy_kwh"].to_numpy()
+            self.rows.append(
+                {
+                    "timesteps": int(self.num_timesteps),
+                    "energy_kwh_mean": float(np.mean(e)),
+                    "energy_kwh_iqm": iqm(e),
+                    "return_kwh_mean": float(df["return_kwh"].mean()),
+                    "failure_rate": float(df["failed"].mean()),
+                    "life_h_mean": float(df["life_h"].mean()),
+                    "n_units": len(self.seeds),
+                }
+            )
+            import pandas as pd
+
+            write_dataframe_csv(self.path, pd.DataFrame(self.rows, columns=EVALUATION_COLUMNS))
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self._next:
+                self._evaluate()
+                while self._next <= self.num_timesteps:
+                    self._next += self.eval_freq
+            return True
+
+        def _on_training_end(self) -> None:
+            if not self.rows or self.rows[-1]["timesteps"] != self.num_timesteps:
+                self._evaluate()
+            if self._runner is not None:
+                self._runner.close()
+                self._runner = None
+
+    PeriodicEvalCallback.__module__ = __name__
+    PeriodicEvalCallback.__qualname__ = "PeriodicEvalCallback"
+    return PeriodicEvalCallback
+
+
 def __getattr__(name):
     # ``EpisodeStatsCallback`` is built on first access (PEP 562), so that importing this
     # module, and building the CLI parser, does not import torch
     if name == "EpisodeStatsCallback":
         return _episode_stats_callback_class()
+    if name == "PeriodicEvalCallback":
+        return _periodic_eval_callback_class()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # ---------------------------------------------------------------------- train
 def _algo_class(algo):
+    if algo == "recurrentppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
     import stable_baselines3 as sb3
 
     return getattr(sb3, algo.upper())
@@ -334,6 +432,9 @@ def train(
     progress: bool = False,
     verbose: int = 0,
     device: str = "cpu",
+    eval_freq: int | None = None,
+    eval_units: int = 20,
+    eval_seed: int = EVAL_SEED_START,
 ) -> Path:
     """Train ``algo`` on ``env_id`` with rl-zoo3 hyperparameters; save the run.
 
@@ -360,12 +461,21 @@ def train(
         SB3 verbosity.
     device : str
         torch device of the model.
+    eval_freq : int, optional
+        Every this many timesteps (and at the end), evaluate the deterministic policy on
+        ``eval_units`` fixed validation units (reset seeds from ``eval_seed``) and write
+        ``evaluations.csv`` (:data:`EVALUATION_COLUMNS`): the learning curve. Default:
+        no periodic evaluation.
+    eval_units : int
+        Validation units of the periodic evaluation, >= 1.
+    eval_seed : int
+        First validation seed (default :data:`EVAL_SEED_START`).
 
     Returns
     -------
     pathlib.Path
         ``out_dir``, holding ``model.zip``, ``vecnormalize.pkl``, ``episodes.csv`` and
-        ``config.yml``.
+        ``config.yml`` (and ``evaluations.csv`` with ``eval_freq``).
     """
     import pandas as pd
     import yaml
@@ -390,6 +500,10 @@ def train(
     if env_kwargs_override:
         env_kwargs.update(dict(env_kwargs_override))
     norm_kw = _normalize_kwargs(hp.get("normalize", False))
+    if eval_freq is not None:
+        eval_freq = _check_int("eval_freq", eval_freq, 1, 10**10)
+        eval_units = _check_int("eval_units", eval_units, 1, 100_000)
+        eval_seed = _check_int("eval_seed", eval_seed, 0, 2**31 - 1)
     algo_kw = {k: v for k, v in hp.items() if k not in _ZOO_KEYS}
     if "policy_kwargs" in algo_kw:
         algo_kw["policy_kwargs"] = _policy_kwargs(algo_kw["policy_kwargs"])
@@ -416,8 +530,15 @@ def train(
         venv.close()
         raise ValueError(f"hyperparameters of {algo} for {env_id}: {exc}") from None
     cb = _episode_stats_callback_class()(progress=progress)
+    callbacks = [cb]
+    if eval_freq is not None:
+        callbacks.append(
+            _periodic_eval_callback_class()(
+                env_id, env_kwargs, eval_freq, eval_units, eval_seed, out / EVALUATIONS_FILE
+            )
+        )
     try:
-        model.learn(total_timesteps=total, callback=cb)
+        model.learn(total_timesteps=total, callback=callbacks)
         _atomic_save(model.save, out / MODEL_FILE)
         if norm_kw is not None:
             _atomic_save(venv.save, out / VECNORM_FILE)
@@ -451,7 +572,13 @@ def train(
                 "model": MODEL_FILE,
                 "vecnormalize": VECNORM_FILE if norm_kw is not None else None,
                 "episodes": EPISODES_FILE,
+                "evaluations": EVALUATIONS_FILE if eval_freq is not None else None,
             },
+            "periodic_evaluation": (
+                {"eval_freq": eval_freq, "eval_units": eval_units, "eval_seed": eval_seed}
+                if eval_freq is not None
+                else None
+            ),
             "training": {
                 "episodes": len(eps),
                 "failure_rate": (sum(e["failed"] for e in eps) / len(eps)) if eps else None,
@@ -499,8 +626,13 @@ class AgentPolicy:
         self.deterministic = deterministic
         self.name = name or type(model).__name__.lower()
 
+        self._state = None
+        self._start = True
+
     def reset(self) -> None:
-        """No memory (MLP policies)."""
+        """Forget the recurrent state (a no-op for MLP policies); call at each reset."""
+        self._state = None
+        self._start = True
 
     def __call__(self, obs, info=None):
         import numpy as np
@@ -508,7 +640,13 @@ class AgentPolicy:
         x = np.asarray(obs, dtype=np.float32)[None]
         if self.vecnormalize is not None:
             x = self.vecnormalize.normalize_obs(x)
-        action, _ = self.model.predict(x, deterministic=self.deterministic)
+        action, self._state = self.model.predict(
+            x,
+            state=self._state,
+            episode_start=np.array([self._start]),
+            deterministic=self.deterministic,
+        )
+        self._start = False
         return action[0]
 
 

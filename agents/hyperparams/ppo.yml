@@ -10,7 +10,9 @@
 # failure penalty from the steps that cause it. Rewards are 8-35 kWh a step and -1000
 # at failure: norm_reward rescales them; the 28 envelope features span many decades
 # (squared-envelope peaks to 1e12): norm_obs with clip_obs 10.
-bigend/BearingWear-v0:
+#
+# The v1 block is the v0 block (a YAML alias) until v1 is tuned.
+bigend/BearingWear-v0: &ppo
   n_timesteps: !!float 5e5
   policy: MlpPolicy
   n_envs: 8
@@ -35,3 +37,5 @@ bigend/BearingWear-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+
+bigend/BearingWear-v1: *ppo
