@@ -25,7 +25,11 @@ def test_hyperparams_keyed_by_v0_and_v1(algo):
     assert load_hyperparams(algo, ENV_V0) == load_hyperparams(algo, "bigend/BearingWear-v1")
 
 
-@pytest.mark.parametrize("algo", ["sac", "a2c", "recurrentppo"])
+@pytest.mark.parametrize(
+    # RecurrentPPO rounds up to one rollout of 8 x 256 steps and trains an LSTM: slow
+    "algo",
+    ["sac", "a2c", pytest.param("recurrentppo", marks=pytest.mark.slow)],
+)
 def test_trains_and_reloads(algo, coarse_env, tmp_path):
     """A few hundred steps, the periodic evaluation log written, and the reloaded model
     (with its VecNormalize statistics) acts as the saved one: the same deterministic
