@@ -18,6 +18,7 @@ import sys
 
 from agents.bench import add_benchmark_parser
 from agents.datasets.cli import add_dataset_parser
+from agents.evaluation.cli import add_evaluate_parser
 from agents.prognostics.cli import add_evaluate_rul_parser, add_fit_rul_parser
 from agents.rollout import add_rollout_parser
 from agents.train import add_train_parser
@@ -43,6 +44,7 @@ SUBCOMMANDS = (
     add_dataset_parser,
     add_fit_rul_parser,
     add_evaluate_rul_parser,
+    add_evaluate_parser,
 )
 
 

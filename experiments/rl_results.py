@@ -59,10 +59,10 @@ def _timesteps(text):
 
 
 def build_parser():
-    from agents.cli import _Parser, _range
     from agents.evaluation.cli import _env_kwargs
     from agents.evaluation.runner import DEFAULT_ENV_ID
     from agents.train import ALGOS
+    from simulator._cli_common import _Parser, _range
 
     p = _Parser(prog="rl_results", description=__doc__.split("\n\n")[0])
     p.add_argument("--out", required=True, help="results folder")

@@ -38,7 +38,7 @@ def _env_kwargs(text):
 
 def add_evaluate_parser(subparsers):
     """Add the ``evaluate`` subcommand to ``subparsers``."""
-    from agents.cli import _range
+    from simulator._cli_common import _range
 
     from .baselines import BASELINES
     from .protocol import FIDELITIES, HELD_OUT_SEED_START, TRAIN_SEED_START

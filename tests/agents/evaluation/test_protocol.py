@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from agents.cli import _Parser
 from agents.evaluation.cli import add_evaluate_parser
 from agents.evaluation.protocol import HELD_OUT_SEED_START, run_protocol
 from agents.evaluation.stats import iqm
+from simulator._cli_common import _Parser
 from tests.agents.conftest import COARSE
 
 from .conftest import ENV_V0
