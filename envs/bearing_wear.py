@@ -22,6 +22,24 @@ from .backend import (
     sample_unit,
 )
 from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
+from .degradation import (
+    O_C,
+    O_DT,
+    O_ES,
+    O_FACTOR,
+    O_FAIL,
+    O_HOURS,
+    O_LAYER,
+    O_NEXT,
+    O_RATE,
+    O_RUL,
+    O_SCAR,
+    O_X,
+    S_C,
+    S_HOURS,
+    U_C0,
+    U_STOCH,
+)
 
 __all__ = ["BearingWearEnv", "feature_bounds", "STATE_NAMES", "DISCRETE_ACTIONS"]
 
@@ -168,6 +186,8 @@ class BearingWearEnv(gym.Env):
         self._mult = np.empty(1)
         self._table = None
         self._batch = None
+        self._sp = np.zeros(1)
+        self._ld = np.zeros(1)
         self._done = False
         self._structure = None
         self._band = None
@@ -192,17 +212,17 @@ class BearingWearEnv(gym.Env):
         return self._R, self._L
 
     def _clearance(self):
-        return float(self._batch.c[0])
+        return float(self._batch.S[0, S_C])
 
     @property
     def wear_volume(self):
         """Wear volume so far [m^3] (uniform-growth equivalent of the clearance rise)."""
-        return (self._batch.c[0] - self._batch.c0[0]) * self._area
+        return (self._batch.S[0, S_C] - self._batch.U[0, U_C0]) * self._area
 
     @property
     def hours(self):
         """Service hours so far [h]."""
-        return float(self._batch.hours[0])
+        return float(self._batch.S[0, S_HOURS])
 
     def _get_batch(self) -> UnitBatch:
         if self._batch is None:
@@ -301,35 +321,37 @@ class BearingWearEnv(gym.Env):
         return np.clip(r.signal, -1e6, 1e6).astype(np.float32)
 
     def _info(self, r: Response, speed, load, energy, penalty, out):
+        o = out[0]
         b = self._batch
-        c = self._clearance()
-        m = float(b.multiplier([0])[0])
-        self._rate_now = float(out[0, 7]) * m  # [m^3/h], with m(t)
+        c = float(o[O_C])
+        c0 = float(b.U[0, U_C0])
+        self._rate_now = float(o[O_RATE]) * float(o[O_FACTOR])  # [m^3/h], with m(t)
         ph = self.physics
+        h = float(o[O_HOURS])
         return {
-            "operating_hours": self.hours,
-            "step_hours": float(out[0, 3]),
+            "operating_hours": h,
+            "step_hours": float(o[O_DT]),
             "speed_rpm": float(speed),
             "load_nm": float(load),
             "clearance_um": c * 1e6,
-            "wear_volume_mm3": self.wear_volume * 1e9,
-            "wear_depth_um": (c - b.c0[0]) * 1e6,
-            "scar_depth_um": float(b.scar_depth([0])[0]) * 1e6,
-            "layer": b.layer_names([0])[0],
+            "wear_volume_mm3": (c - c0) * self._area * 1e9,
+            "wear_depth_um": (c - c0) * 1e6,
+            "scar_depth_um": float(o[O_SCAR]) * 1e6,
+            "layer": b.layer_names[int(o[O_LAYER])],
             "hmin_um": r.hmin * 1e6,
             "wear_rate_mm3_h": self._rate_now * 1e9,
-            "wear_factor": m,
-            "contamination": float(b.x[0]),
-            "oil_age_h": float(np.mod(self.hours, ph.oil_drain_h)),
-            "event_state": float(b.es[0]),
-            "rul_h": float(out[0, 5]),
-            "failure_mode_next": FAILURE_NAMES[int(out[0, 6])],
+            "wear_factor": float(o[O_FACTOR]),
+            "contamination": float(o[O_X]),
+            "oil_age_h": h % ph.oil_drain_h,
+            "event_state": float(o[O_ES]),
+            "rul_h": float(o[O_RUL]),
+            "failure_mode_next": FAILURE_NAMES[int(o[O_NEXT])],
             "failure": self._failure,
             "energy_kwh": energy,
             "reward_energy": energy,
             "reward_failure": -penalty,
             "wear_acceleration": ph.wear_acceleration,
-            "stochastic": bool(b.stochastic[0]),
+            "stochastic": bool(b.U[0, U_STOCH] > 0.5),
             "unit": dict(self._unit_dict),
         }
 
@@ -395,10 +417,10 @@ class BearingWearEnv(gym.Env):
         speed, load = self._setpoint(np.zeros(2) if self.action_type == "continuous" else 4)
         r = self._respond(speed, load, want_signal=self._want_signal)
         self._last = r
+        self._sp[0], self._ld[0] = speed, load
         out = batch.advance(
-            [0], np.array([speed]), np.array([load]), np.zeros((1, N_UNIFORMS)),
-            *self._anchors(r, speed, load), dt=0.0, commit=False,
-        )  # fmt: skip
+            None, self._sp, self._ld, None, self._anchors(r, speed, load), dt=0.0, commit=False
+        )
         self._history.append((self.hours, self._clearance() * 1e6, r.wear_rate, speed, load))
         info = self._info(r, speed, load, 0.0, 0.0, out)
         if self.record_signal:
@@ -408,7 +430,7 @@ class BearingWearEnv(gym.Env):
     def _anchors(self, r: Response, speed, load):
         """Full fidelity: the simulator's rate and h_min over the table's at c now."""
         if self.fidelity != "full":
-            return None, None
+            return None
         q = self.table.query(
             [speed], [load], [self._clearance()],
             [self.unit.viscosity], [self.unit.roughness],
@@ -418,7 +440,7 @@ class BearingWearEnv(gym.Env):
         rf = r.wear_rate / self.unit.wear_multiplier
         ar = rf / rt if rt > 1e-30 else 1.0
         ah = r.hmin / ht if ht > 0 else 1.0
-        return np.array([ar]), np.array([ah])
+        return np.array([[ar, ah]])
 
     def step(self, action):
         if self.unit is None:
@@ -433,12 +455,13 @@ class BearingWearEnv(gym.Env):
         r = self._respond(speed, load, want_signal=self._want_signal)
         ph = self.physics
         u = self.np_random.random(N_UNIFORMS)
+        self._sp[0], self._ld[0] = speed, load
         out = self._batch.advance(
-            [0], np.array([speed]), np.array([load]), u[None, :], *self._anchors(r, speed, load)
+            None, self._sp, self._ld, u.reshape(1, -1), self._anchors(r, speed, load)
         )
-        t_el = float(out[0, 3])
+        t_el = float(out[0, O_DT])
         energy = load * speed * math.pi / 30.0 * t_el / 1000.0  # kWh
-        code = int(out[0, 4])
+        code = int(out[0, O_FAIL])
         self._failure = FAILURE_NAMES[code]
         terminated = code > 0
         self._done = terminated

@@ -75,6 +75,10 @@ EVENTS = ("overlay_wear_through", "lining_wear_through", "film_collapse", "clear
 _GLX, _GLW = np.polynomial.legendre.leggauss(8)
 GL_X = np.ascontiguousarray(0.5 * (_GLX + 1.0))
 GL_W = np.ascontiguousarray(0.5 * _GLW)
+# 3 points for the short increments of the Newton inversion (error ~ h^6)
+_G3X, _G3W = np.polynomial.legendre.leggauss(3)
+GL3_X = np.ascontiguousarray(0.5 * (_G3X + 1.0))
+GL3_W = np.ascontiguousarray(0.5 * _G3W)
 
 
 @dataclass(frozen=True)
@@ -153,7 +157,7 @@ def scar_depth(volume, c0, radius, length):
 
 # --------------------------------------------------------------------------- profile
 @njit(cache=True)
-def life_profile(lt, a0, a1, a2, a3, rax, speed, load, mu, logsig, lr_out, hm_out):
+def life_profile(lt, a0, a1, a2, a3, rax, speed, load, mu, logsig, lr_out, hm_out, la0=None):
     """The table at one (speed, load, viscosity, roughness), on its clearance nodes.
 
     Uses the interpolation of :func:`envs._interp.interp_table` (cubic in log speed,
@@ -167,13 +171,15 @@ def life_profile(lt, a0, a1, a2, a3, rax, speed, load, mu, logsig, lr_out, hm_ou
         Soft log wear rates on the roughness axis, then h_min [m].
     lr_out, hm_out : ndarray (n2,)
         Receive the log rate and h_min at each clearance node.
+    la0 : ndarray, optional
+        ``log(a0)``, precomputed by callers in a loop.
     """
     nr = lt.shape[4] - 1
     ws = np.empty(4)
     wl = np.empty(4)
     wv = np.empty(4)
-    dummy = np.empty(4)
-    la0 = np.log(a0)
+    if la0 is None:
+        la0 = np.log(a0)
     s0 = _cubic_weights(la0, math.log(speed), ws)
     s1 = _cubic_weights(a1, load, wl)
     s3 = _cubic_weights(a3, mu, wv)
@@ -181,7 +187,6 @@ def life_profile(lt, a0, a1, a2, a3, rax, speed, load, mu, logsig, lr_out, hm_ou
     i0, f0 = _locate(a0, speed)
     i1, f1 = _locate(a1, load)
     i3, f3 = _locate(a3, mu)
-    _ = dummy
     for k in range(a2.shape[0]):
         lr0 = 0.0
         lr1 = 0.0
@@ -229,17 +234,20 @@ def _hmin_at(a2, hm, u):
 
 @njit(cache=True)
 def _g_piece(a2, lr, ua, ub, inv_scale, w):
-    """integral of c / (rate(c) scale) du over [ua, ub] in log c (GL-8) [h per m]."""
+    """integral of c / (rate(c) scale) du over [ua, ub] in log c (GL-8, or GL-3 on
+    intervals under 1e-3 in log c) [h per m]."""
     if ub <= ua:
         return 0.0
     g = 0.0
     d = ub - ua
-    for k in range(GL_X.shape[0]):
-        u = ua + d * GL_X[k]
+    gx = GL3_X if d < 1e-3 else GL_X
+    gw = GL3_W if d < 1e-3 else GL_W
+    for k in range(gx.shape[0]):
+        u = ua + d * gx[k]
         r = _rate_at(a2, lr, u, w)
         if r <= 0.0:
             return math.inf
-        g += GL_W[k] * math.exp(u) / r
+        g += gw[k] * math.exp(u) / r
     return g * d * inv_scale / 3600.0
 
 
@@ -274,14 +282,17 @@ def _g_between(a2, lr, ua, ub, breaks, scales, area, w):
 
 
 @njit(cache=True)
-def _g_cum(a2, lr, u0, breaks, scales, area, w, gcum):
-    """gcum[k] = G(u0 -> a2[k]) for the nodes above u0 (0 below) [h]."""
+def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum):
+    """gcum[k] = G(u0 -> a2[k]) for the nodes in (u0, uend] (0 below, inf above) [h]."""
     n2 = a2.shape[0]
     acc = 0.0
     prev = u0
     for k in range(n2):
         if a2[k] <= u0:
             gcum[k] = 0.0
+            continue
+        if a2[k] > uend:
+            gcum[k] = math.inf
             continue
         if acc < math.inf:
             acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w)
@@ -303,27 +314,34 @@ def _g_to(a2, lr, u0, u, gcum, breaks, scales, area, w):
 @njit(cache=True)
 def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
     """Log clearance u > u0 with G(u0 -> u) = need: the node interval from the
-    cumulative values, then bisection inside it (to 1e-12 in log c)."""
+    cumulative values, then safeguarded Newton inside it (dG/du = A e^u / (q(u) 3600)),
+    G carried incrementally between iterates."""
     n2 = a2.shape[0]
     lo = u0
     glo = 0.0
     hi = umax
+    ghi = math.inf
     for k in range(n2):
         if a2[k] <= u0:
             continue
-        if gcum[k] >= need:
+        gk = gcum[k]
+        if gk == math.inf:  # beyond what _g_cum summed: this interval's exact G
+            gk = glo + _g_between(a2, lr, lo, a2[k], breaks, scales, area, w)
+        if gk >= need:
             hi = a2[k]
+            ghi = gk
             break
         lo = a2[k]
-        glo = gcum[k]
-    if hi == umax and gcum[n2 - 1] < need:
+        glo = gk
+    if ghi == math.inf:
         return umax
-    # safeguarded Newton: dG/du = area e^u / (rate(u) scale) / 3600
     a = lo
     b = hi
-    u = 0.5 * (lo + hi)
+    frac = (need - glo) / (ghi - glo) if ghi > glo else 0.5
+    u = lo + min(max(frac, 0.0), 1.0) * (hi - lo)
+    gu = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w)
     for _ in range(60):
-        f = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w) - need
+        f = gu - need
         if f > 0.0:
             b = u
         else:
@@ -333,11 +351,19 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
             li += 1
         r = _rate_at(a2, lr, u, w) * scales[li]
         fp = area * math.exp(u) / r / 3600.0 if r > 0.0 else 0.0
+        # stop at 1e-12 of the step's G (far below the integrator's own error) or 1e-12
+        # in log clearance
+        if fp > 0.0 and (abs(f) <= 1e-12 * need or abs(f / fp) < 1e-12):
+            return u - f / fp
         un = u - f / fp if fp > 0.0 else 0.5 * (a + b)
         if not (a < un < b):
             un = 0.5 * (a + b)
-        if abs(un - u) < 1e-13 or b - a < 1e-13:
+        if b - a < 1e-12:
             return un
+        if un > u:
+            gu += _g_between(a2, lr, u, un, breaks, scales, area, w)
+        else:
+            gu -= _g_between(a2, lr, un, u, breaks, scales, area, w)
         u = un
     return u
 
@@ -389,10 +415,13 @@ def _seg_solve(need, dmax, a0, beta, cc, dd, tau):
         else:
             lo = d
         fp = (a0 + beta * d) * (cc + dd * math.exp(-d / tau))
+        tol = 1e-13 * max(dmax, 1.0)
+        if fp > 0.0 and abs(f / fp) <= tol:
+            return min(max(d - f / fp, 0.0), dmax)
         dn = d - f / fp if fp > 0.0 else 0.5 * (lo + hi)
         if not (lo < dn < hi):
             dn = 0.5 * (lo + hi)
-        if abs(dn - d) <= 1e-13 * max(dmax, 1.0) or hi - lo <= 1e-13 * max(dmax, 1.0):
+        if hi - lo <= tol:
             return dn
         d = dn
     return d
@@ -478,9 +507,11 @@ def _realised_path(dt, need, hours, x, drain, ageing, tau, stochastic, xinf, tim
 
 
 @njit(cache=True)
-def _first_event(a2, lr, hm, u, umax, c_events, hcrit, terminal, gcum, br, sc, area, w):
-    """(G to the first terminal event from log clearance u [h], its index or -1)."""
-    g_first = math.inf
+def _first_event(a2, hm, u, umax, c_events, hcrit, terminal):
+    """(log clearance of the first terminal event above u, its index; -1 if none below
+    the table's end). G increases with clearance, so the first event of a hold is the one
+    at the smallest clearance."""
+    u_first = umax + 1.0
     mode = -1
     for e in range(4):
         if not terminal[e]:
@@ -489,111 +520,111 @@ def _first_event(a2, lr, hm, u, umax, c_events, hcrit, terminal, gcum, br, sc, a
             ue = _collapse_u(a2, hm, u, umax, hcrit)
         else:
             ue = math.log(c_events[e]) if c_events[e] > 0 else umax + 1.0
-        if ue > umax:
-            continue
-        ge = _g_to(a2, lr, u, max(ue, u), gcum, br, sc, area, w)
-        if ge < g_first:
-            g_first = ge
+        ue = max(ue, u)
+        if ue <= umax and ue < u_first:
+            u_first = ue
             mode = e
-    return g_first, mode
+    return u_first, mode
 
 
 @njit(cache=True)
 def scar_depth_kernel(volume, c0, radius, length):
-    """:func:`scar_depth` for one scar, compiled [m]."""
+    """:func:`scar_depth` for one scar, compiled: Newton on V(d), whose slope is
+    dV/dd = 2 R L beta (the (d - c0) and c0 sin beta terms' derivatives cancel) [m]."""
     area = 2.0 * math.pi * radius * length
+    if volume <= 0.0:
+        return 0.0
     if volume >= area * c0:
         return c0 + volume / area
+    rl = radius * length
+    # small-scar closed form V ~ (4/3) sqrt(2/c0) R L d^1.5 as the start
+    d = min((0.75 * volume / (rl * math.sqrt(2.0 / c0))) ** (2.0 / 3.0), 2.0 * c0)
     lo = 0.0
     hi = 2.0 * c0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        cb = 1.0 - mid / c0
-        beta = math.acos(min(max(cb, -1.0), 1.0))
-        v = radius * length * (2.0 * beta * (mid - c0) + 2.0 * c0 * math.sin(beta))
-        if v > volume:
-            hi = mid
+    for _ in range(50):
+        beta = math.acos(min(max(1.0 - d / c0, -1.0), 1.0))
+        f = rl * (2.0 * beta * (d - c0) + 2.0 * c0 * math.sin(beta)) - volume
+        if f > 0.0:
+            hi = d
         else:
-            lo = mid
-    return 0.5 * (lo + hi)
+            lo = d
+        fp = 2.0 * rl * beta
+        dn = d - f / fp if fp > 0.0 else 0.5 * (lo + hi)
+        if not (lo < dn < hi):
+            dn = 0.5 * (lo + hi)
+        if abs(dn - d) <= 1e-13 * c0:
+            return dn
+        d = dn
+    return d
 
 
-# --------------------------------------------------------------------------- step
+#: Columns of the per-unit constants ``U`` of :func:`degradation_step`.
+U_MU, U_LOGSIG, U_C0, U_HCRIT, U_CEV, U_CFIRST, U_STOCH, U_NB, U_BREAK, U_SCALE = (
+    0,
+    1,
+    2,
+    3,
+    4,
+    8,
+    9,
+    10,
+    11,
+    12,
+)
+#: The unit's wear multiplier (read by the features' response, not by the kernel).
+U_MULT = 14
+#: Width of ``U`` (at most two layers: one break, two scales; then the multiplier).
+U_WIDTH = 15
+#: Columns of the per-unit state ``S``.
+S_C, S_HOURS, S_X, S_ES, S_FAIL = 0, 1, 2, 3, 4
+#: Entries of the configuration ``cfg``.
+CFG_DT, CFG_DRAIN, CFG_AGEING, CFG_RATE, CFG_JUMP, CFG_TAU, CFG_AREA, CFG_HORIZON = range(8)
+CFG_R, CFG_L = 8, 9
+#: Columns of ``out``.
+O_C, O_HOURS, O_X, O_DT, O_FAIL, O_RUL, O_NEXT, O_RATE, O_FACTOR, O_ES, O_SCAR, O_LAYER = range(12)
+
+
 @njit(cache=True)
-def degradation_step(
-    lt,
-    a0,
-    a1,
-    a2,
-    a3,
-    rax,
-    speed,
-    load,
-    mu,
-    logsig,
-    c,
-    c_events,
-    breaks,
-    scales,
-    hcrit,
-    terminal,
-    anchor_r,
-    anchor_h,
-    hours,
-    x,
-    dt,
-    drain,
-    ageing,
-    rate_per_h,
-    jump_mean,
-    tau,
-    stochastic,
-    uniforms,
-    area,
-    rul_horizon,
-    out,
-):
-    """Advance N units by one step of ``dt`` hours each (see the module docstring).
+def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, uniforms, cfg,
+                     terminal, commit, out):  # fmt: skip
+    """Advance the units ``idx`` by one step of ``cfg[CFG_DT]`` hours (see the module
+    docstring).
 
     Parameters
     ----------
     lt, a0, a1, a2, a3, rax
         Life table and axes (:func:`life_profile`).
-    speed, load, mu, logsig : ndarray (N,)
-        Set-point [rpm], [N m], viscosity [Pa s], log roughness [log m] of each unit.
-    c : ndarray (N,)
-        Clearance now [m].
-    c_events : ndarray (N, 4)
-        Clearances of the :data:`EVENTS` [m] (the film-collapse column is unused: found
-        from ``hcrit`` on the profile); <= 0 for an event the shell does not have.
-    breaks, scales : ndarray (N, B), (N, B + 1)
-        Log clearances where the worn layer changes, and the rate scale of each layer
-        (table rate to the unit's rate).
-    hcrit : ndarray (N,)
-        Film-collapse minimum film [m].
-    terminal : ndarray (4,) of bool
-        Which events end the episode.
-    anchor_r, anchor_h : ndarray (N,)
-        Full fidelity: the simulator's rate and h_min over the table's at ``c`` (1 for
-        the surrogate).
-    hours, x : ndarray (N,)
-        Service hours and contamination level now.
-    dt, drain, ageing, rate_per_h, jump_mean, tau : float
-        Step [h], oil drain interval [h], oil ageing (rise of the coefficient over a
-        drain interval) [-], contamination events per hour, mean jump [-], decay [h].
-    stochastic : bool
-    uniforms : ndarray (N, 7)
+    idx : ndarray (M,) of int
+        Rows of ``U`` and ``S`` to advance.
+    speed, load : ndarray (M,)
+        Set-point of each [rpm], [N m].
+    U : ndarray (N, U_WIDTH)
+        Per-unit constants: viscosity [Pa s], log roughness, initial clearance [m],
+        film-collapse h_min [m], the clearances of the four :data:`EVENTS` [m] (<= 0 where
+        the shell has no such layer; the film-collapse column unused), clearance rise to
+        the nearest clearance-defined terminal event [m] (health index), stochastic flag,
+        number of layer breaks, the break (log clearance), the layers' rate scales (table
+        rate to the unit's).
+    S : ndarray (N, 5)
+        State: clearance [m], service hours, contamination level, health index, failure
+        code; updated in place when ``commit``.
+    anchors : ndarray (M, 2)
+        Full fidelity: the simulator's rate and h_min over the table's at the clearance
+        now (1 for the surrogate).
+    uniforms : ndarray (M, 7)
         Uniform draws of the step: the Poisson count (at most 3 events a step), three
         times, three jumps.
-    area : float
-        2 pi R L [m^2].
-    rul_horizon : float
-        RUL beyond this many hours is reported as inf [h].
-    out : ndarray (N, 8)
+    cfg : ndarray (10,)
+        Step [h], oil drain interval [h], oil ageing [-], contamination events per hour,
+        mean jump [-], decay time [h], A = 2 pi R L [m^2], RUL horizon [h], R, L [m].
+    terminal : ndarray (4,) of bool
+        Which events end the episode.
+    out : ndarray (M, 12)
         Receives per unit: new clearance [m], service hours, contamination level, hours
         elapsed (dt, or the crossing time), failure code (0 or 1 + event index), RUL [h]
-        after the step (0 at failure, inf if never), code of the event the hold ends in
-        (0 if none), and the unit's wear rate at the new clearance without m(t) [m^3/h].
+        after the step (0 at failure, inf if never), code of the event the hold ends in,
+        the unit's wear rate at the new clearance without m(t) [m^3/h], m(t) now, health
+        index, scar depth [m], index of the layer at the scar's bottom (len = steel).
     """
     n2 = a2.shape[0]
     lr = np.empty(n2)
@@ -603,32 +634,52 @@ def degradation_step(
     times = np.empty(3)
     jumps = np.empty(3)
     umax = a2[n2 - 1]
+    la0 = np.log(a0)
+    dt = cfg[CFG_DT]
+    drain = cfg[CFG_DRAIN]
+    ageing = cfg[CFG_AGEING]
+    rate_per_h = cfg[CFG_RATE]
+    jump_mean = cfg[CFG_JUMP]
+    tau = cfg[CFG_TAU]
+    area = cfg[CFG_AREA]
     xinf = rate_per_h * jump_mean * tau
-    for n in range(speed.shape[0]):
-        life_profile(lt, a0, a1, a2, a3, rax, speed[n], load[n], mu[n], logsig[n], lr, hm)
-        if anchor_r[n] != 1.0 or anchor_h[n] != 1.0:
+    for m in range(idx.shape[0]):
+        n = idx[m]
+        u_row = U[n]
+        nb = int(u_row[U_NB])
+        br = u_row[U_BREAK : U_BREAK + nb]
+        sc = u_row[U_SCALE : U_SCALE + nb + 1]
+        cev = u_row[U_CEV : U_CEV + 4]
+        hcrit = u_row[U_HCRIT]
+        stochastic = u_row[U_STOCH] > 0.5
+        life_profile(lt, a0, a1, a2, a3, rax, speed[m], load[m], u_row[U_MU], u_row[U_LOGSIG],
+                     lr, hm, la0)  # fmt: skip
+        if anchors[m, 0] != 1.0 or anchors[m, 1] != 1.0:
             for k in range(n2):
-                r = max(math.exp(lr[k]) - RATE_EPS, 0.0) * anchor_r[n]
+                r = max(math.exp(lr[k]) - RATE_EPS, 0.0) * anchors[m, 0]
                 lr[k] = math.log(r + RATE_EPS)
-                hm[k] = hm[k] * anchor_h[n]
-        br = breaks[n]
-        sc = scales[n]
-        u_now = math.log(c[n])
-        _g_cum(a2, lr, u_now, br, sc, area, w, gcum)
-        g_first, mode = _first_event(
-            a2, lr, hm, u_now, umax, c_events[n], hcrit[n], terminal, gcum, br, sc, area, w
+                hm[k] = hm[k] * anchors[m, 1]
+        c_now = S[n, S_C]
+        hours = S[n, S_HOURS]
+        x = S[n, S_X]
+        u_now = math.log(c_now)
+        u_first, mode = _first_event(a2, hm, u_now, umax, cev, hcrit, terminal)
+        # G only as far as it is needed: the nodes up to the first event
+        _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum)
+        g_first = (
+            _g_to(a2, lr, u_now, u_first, gcum, br, sc, area, w) if mode >= 0 else math.inf
         )
         nev = 0
-        if stochastic:
+        if stochastic and dt > 0.0:
             mean_n = rate_per_h * dt
             p = math.exp(-mean_n)
             cdf = p
-            while uniforms[n, 0] > cdf and nev < 3:
+            while uniforms[m, 0] > cdf and nev < 3:
                 nev += 1
                 p *= mean_n / nev
                 cdf += p
             for i in range(nev):
-                times[i] = uniforms[n, 1 + i] * dt
+                times[i] = uniforms[m, 1 + i] * dt
             for i in range(nev):
                 for k2 in range(i + 1, nev):
                     if times[k2] < times[i]:
@@ -636,33 +687,48 @@ def degradation_step(
                         times[i] = times[k2]
                         times[k2] = tmp
             for i in range(nev):
-                jumps[i] = -jump_mean * math.log(1.0 - uniforms[n, 4 + i])
-        mtot, tcross, xe = _realised_path(
-            dt, g_first, hours[n], x[n], drain, ageing, tau, stochastic, xinf, times, jumps, nev
-        )
+                jumps[i] = -jump_mean * math.log(1.0 - uniforms[m, 4 + i])
+        mtot, tcross, xe = _realised_path(dt, g_first, hours, x, drain, ageing, tau, stochastic,
+                                          xinf, times, jumps, nev)  # fmt: skip
         failed = mode >= 0 and mtot >= g_first
         if failed:
-            if mode == 2:
-                u_new = _collapse_u(a2, hm, u_now, umax, hcrit[n])
-            else:
-                u_new = math.log(c_events[n, mode])
-            u_new = max(u_new, u_now)
-        else:
+            u_new = u_first
+        elif mtot > 0.0:
             u_new = _invert_g(a2, lr, u_now, mtot, umax, gcum, br, sc, area, w)
-        h_new = hours[n] + tcross
-        out[n, 0] = math.exp(u_new)
-        out[n, 1] = h_new
-        out[n, 2] = xe
-        out[n, 3] = tcross
-        out[n, 4] = (mode + 1) if failed else 0
+        else:
+            u_new = u_now
+        c_new = math.exp(u_new)
+        h_new = hours + tcross
+        out[m, O_C] = c_new
+        out[m, O_HOURS] = h_new
+        out[m, O_X] = xe
+        out[m, O_DT] = tcross
+        out[m, O_FAIL] = (mode + 1) if failed else 0
         li = 0
-        while li < br.shape[0] and br[li] <= u_new:
+        while li < nb and br[li] <= u_new:
             li += 1
-        out[n, 7] = _rate_at(a2, lr, u_new, w) * sc[li] * 3600.0
+        out[m, O_RATE] = _rate_at(a2, lr, u_new, w) * sc[li] * 3600.0
+        age = h_new - math.floor(h_new / drain) * drain
+        out[m, O_FACTOR] = (1.0 + ageing * age / drain) * (1.0 + xe)
+        c0 = u_row[U_C0]
+        vol = (c_new - c0) * area
+        scar = scar_depth_kernel(vol, c0, cfg[CFG_R], cfg[CFG_L])
+        out[m, O_SCAR] = scar
+        lin = cev[1]
+        out[m, O_LAYER] = nb + 1 if (lin > 0.0 and c_new >= lin * (1.0 - 1e-12)) else li
+        es = 1.0 - (c_new - c0) / u_row[U_CFIRST]
+        es = min(S[n, S_ES], min(max(es, 0.0), 1.0))
         if failed:
-            out[n, 5] = 0.0
-            out[n, 6] = mode + 1
-            continue
-        # the hold's first event is the same one, mtot closer
-        out[n, 5] = _expected_time(g_first - mtot, h_new, xe, drain, ageing, xinf, tau, rul_horizon)
-        out[n, 6] = mode + 1
+            es = 0.0
+            out[m, O_RUL] = 0.0
+        else:
+            out[m, O_RUL] = _expected_time(g_first - mtot, h_new, xe, drain, ageing, xinf, tau,
+                                           cfg[CFG_HORIZON])  # fmt: skip
+        out[m, O_NEXT] = mode + 1
+        out[m, O_ES] = es
+        if commit:
+            S[n, S_C] = c_new
+            S[n, S_HOURS] = h_new
+            S[n, S_X] = xe
+            S[n, S_ES] = es
+            S[n, S_FAIL] = out[m, O_FAIL]

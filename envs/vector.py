@@ -21,6 +21,26 @@ from gymnasium.vector.utils import batch_space
 
 from .backend import EnvPhysics, reset_hours_stochastic, sample_unit
 from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
+from .degradation import (
+    O_C,
+    O_DT,
+    O_ES,
+    O_FACTOR,
+    O_HOURS,
+    O_LAYER,
+    O_NEXT,
+    O_RATE,
+    O_RUL,
+    O_SCAR,
+    O_X,
+    S_C,
+    S_FAIL,
+    U_C0,
+    U_LOGSIG,
+    U_MU,
+    U_MULT,
+    U_STOCH,
+)
 from .response import surrogate_response
 
 __all__ = ["BearingWearVectorEnv", "surrogate_response"]
@@ -85,6 +105,9 @@ class BearingWearVectorEnv(VectorEnv):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._batch = None
         self._closed_vec = False
+        self._idx = np.arange(self.num_envs)
+        self._q = np.empty((self.num_envs, 5))
+        self._u = np.empty((self.num_envs, N_UNIFORMS))
 
     @property
     def table(self):
@@ -122,31 +145,32 @@ class BearingWearVectorEnv(VectorEnv):
 
     def _respond(self, idx, speed, load):
         b = self._batch
-        q = np.empty((idx.size, 5))
+        q = self._q if idx.size == self.num_envs else np.empty((idx.size, 5))
         q[:, 0] = speed
         q[:, 1] = load
-        q[:, 2] = np.log(b.c[idx])
-        q[:, 3] = b.mu[idx]
-        q[:, 4] = b.logsig[idx]
+        q[:, 2] = np.log(b.S[idx, S_C])
+        q[:, 3] = b.U[idx, U_MU]
+        q[:, 4] = b.U[idx, U_LOGSIG]
         if not hasattr(self.table, "_packed"):
             self.table._pack()
-        return surrogate_response(self.table, q, b.mult[idx], [self._rngs[i] for i in idx])
+        return surrogate_response(self.table, q, b.U[idx, U_MULT], [self._rngs[i] for i in idx])
 
-    def _obs(self, idx, q, speed, load, rate_now):
+    def _obs(self, idx, q, speed, load, out, rate_now):
         if self.obs_mode == "features":
             lo, hi = self.single_observation_space.low, self.single_observation_space.high
             return np.clip(q["features"], lo, hi).astype(np.float32)
         b = self._batch
+        c0 = b.U[idx, U_C0]
         v = np.stack(
             [
-                b.c[idx] * 1e6,
-                (b.c[idx] - b.c0[idx]) * self._area * 1e9,
+                out[:, O_C] * 1e6,
+                (out[:, O_C] - c0) * self._area * 1e9,
                 q["hmin"] * 1e6,
                 rate_now * 1e9,
-                b.mu[idx] * 1e3,
-                np.exp(b.logsig[idx]) * 1e6,
-                b.mult[idx],
-                b.c0[idx] * 1e6,
+                b.U[idx, U_MU] * 1e3,
+                np.exp(b.U[idx, U_LOGSIG]) * 1e6,
+                b.U[idx, U_MULT],
+                c0 * 1e6,
                 speed,
                 load,
             ],
@@ -155,7 +179,6 @@ class BearingWearVectorEnv(VectorEnv):
         return np.clip(v, 0.0, 1e7).astype(np.float32)
 
     def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
@@ -165,53 +188,57 @@ class BearingWearVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"got {len(seeds)} seeds for {n} environments")
+            for s_ in seeds:
+                if s_ is not None and (
+                    isinstance(s_, bool) or not isinstance(s_, int | np.integer) or s_ < 0
+                ):
+                    raise ValueError(f"seeds must be non-negative integers or None, got {s_!r}")
+        # VectorEnv.reset seeds its own generator from an int only
+        super().reset(seed=seeds[0] if seeds[0] is not None else None)
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         idx = np.arange(n)
         self._reset_units(idx, options)
         mid = np.full(n, 4) if self.action_type == "discrete" else np.zeros((n, 2))
         speed, load = self._setpoints(mid)
         q = self._respond(idx, speed, load)
-        out = self._batch.advance(idx, speed, load, np.zeros((n, N_UNIFORMS)), dt=0.0,
-                                  commit=False)  # fmt: skip
+        out = self._batch.advance(None, speed, load, dt=0.0, commit=False).copy()
         self._autoreset[:] = False
         z = np.zeros(n)
         info = self._info(idx, q, speed, load, z, z, out)
-        return self._obs(idx, q, speed, load, info["wear_rate_mm3_h"] / 1e9), info
+        return self._obs(idx, q, speed, load, out, info["wear_rate_mm3_h"] / 1e9), info
 
     def _info(self, idx, q, speed, load, energy, penalty, out):
         ph = self.physics
         b = self._batch
-        m = b.multiplier(idx)
-        rate_now = out[:, 7] * m
-        c = b.c[idx]
-        fail = np.empty(idx.size, dtype=object)
-        fail[:] = [FAILURE_NAMES[int(k)] for k in b.failure[idx]]
-        nxt = np.empty(idx.size, dtype=object)
-        nxt[:] = [FAILURE_NAMES[int(k)] for k in out[:, 6]]
+        rate_now = out[:, O_RATE] * out[:, O_FACTOR]
+        c = out[:, O_C]
+        c0 = b.U[idx, U_C0]
+        names = np.array(FAILURE_NAMES, dtype=object)
+        layers = np.array(b.layer_names, dtype=object)
         return {
-            "operating_hours": b.hours[idx].copy(),
-            "step_hours": out[:, 3].copy(),
+            "operating_hours": out[:, O_HOURS].copy(),
+            "step_hours": out[:, O_DT].copy(),
             "speed_rpm": speed,
             "load_nm": load,
             "clearance_um": c * 1e6,
-            "wear_volume_mm3": (c - b.c0[idx]) * self._area * 1e9,
-            "wear_depth_um": (c - b.c0[idx]) * 1e6,
-            "scar_depth_um": b.scar_depth(idx) * 1e6,
-            "layer": np.array(b.layer_names(idx), dtype=object),
+            "wear_volume_mm3": (c - c0) * self._area * 1e9,
+            "wear_depth_um": (c - c0) * 1e6,
+            "scar_depth_um": out[:, O_SCAR] * 1e6,
+            "layer": layers[out[:, O_LAYER].astype(np.int64)],
             "hmin_um": q["hmin"] * 1e6,
             "wear_rate_mm3_h": rate_now * 1e9,
-            "wear_factor": m,
-            "contamination": b.x[idx].copy(),
-            "oil_age_h": np.mod(b.hours[idx], ph.oil_drain_h),
-            "event_state": b.es[idx].copy(),
-            "rul_h": out[:, 5].copy(),
-            "failure_mode_next": nxt,
-            "failure": fail,
+            "wear_factor": out[:, O_FACTOR].copy(),
+            "contamination": out[:, O_X].copy(),
+            "oil_age_h": np.mod(out[:, O_HOURS], ph.oil_drain_h),
+            "event_state": out[:, O_ES].copy(),
+            "rul_h": out[:, O_RUL].copy(),
+            "failure_mode_next": names[out[:, O_NEXT].astype(np.int64)],
+            "failure": names[b.S[idx, S_FAIL].astype(np.int64)],
             "energy_kwh": energy,
             "reward_energy": energy,
             "reward_failure": -penalty,
             "wear_acceleration": np.full(idx.size, ph.wear_acceleration),
-            "stochastic": b.stochastic[idx].copy(),
+            "stochastic": b.U[idx, U_STOCH] > 0.5,
         }
 
     def step(self, actions):
@@ -232,8 +259,9 @@ class BearingWearVectorEnv(VectorEnv):
             if np.any((a < 0) | (a > 8)):
                 raise ValueError(f"discrete actions {a} out of range; allowed [0, 8]")
         speed, load = self._setpoints(a)
-        done_prev = self._autoreset.copy()
-        if done_prev.any():
+        done_prev = self._autoreset
+        any_done = bool(done_prev.any())
+        if any_done:
             # NEXT_STEP auto-reset: these sub-envs reset now and ignore their action
             ridx = np.flatnonzero(done_prev)
             self._reset_units(ridx, None)
@@ -241,33 +269,40 @@ class BearingWearVectorEnv(VectorEnv):
             s_mid, l_mid = self._setpoints(mid)
             speed = np.where(done_prev, s_mid, speed)
             load = np.where(done_prev, l_mid, load)
-        idx = np.arange(n)
-        live = np.flatnonzero(~done_prev)
-        dead = np.flatnonzero(done_prev)
+        idx = self._idx
         q = self._respond(idx, speed, load)
-        out = np.empty((n, 8))
-        if live.size:
-            u = np.stack([self._rngs[i].random(N_UNIFORMS) for i in live])
-            out[live] = self._batch.advance(live, speed[live], load[live], u)
-        if dead.size:
+        if not any_done:
+            u = self._u
+            for i, g in enumerate(self._rngs):
+                u[i] = g.random(N_UNIFORMS)
+            out = self._batch.advance(None, speed, load, u).copy()
+        else:
+            live = np.flatnonzero(~done_prev)
+            dead = np.flatnonzero(done_prev)
+            out = np.empty((n, 12))
+            if live.size:
+                u = np.stack([self._rngs[i].random(N_UNIFORMS) for i in live])
+                out[live] = self._batch.advance(live, speed[live], load[live], u)
             # the reset observation of the single env: the state at the mid set-point
-            out[dead] = self._batch.advance(
-                dead, speed[dead], load[dead], np.zeros((dead.size, N_UNIFORMS)), dt=0.0,
-                commit=False,
-            )  # fmt: skip
-        t_el = np.where(done_prev, 0.0, out[:, 3])
+            out[dead] = self._batch.advance(dead, speed[dead], load[dead], dt=0.0, commit=False)
+        fail = self._batch.S[:, S_FAIL] > 0
+        if any_done:
+            t_el = np.where(done_prev, 0.0, out[:, O_DT])
+            terminated = (~done_prev) & fail
+        else:
+            t_el = out[:, O_DT]
+            terminated = fail
         energy = load * speed * math.pi / 30.0 * t_el / 1000.0
-        terminated = (~done_prev) & (self._batch.failure > 0)
         penalty = np.where(terminated, ph.failure_penalty_kwh, 0.0)
         reward = energy - penalty
-        self._elapsed = self._elapsed + (~done_prev)
+        self._elapsed += ~done_prev
         if self.max_episode_steps is not None:
             truncated = (~done_prev) & ~terminated & (self._elapsed >= self.max_episode_steps)
         else:
             truncated = np.zeros(n, dtype=bool)
         self._autoreset = terminated | truncated
         info = self._info(idx, q, speed, load, energy, penalty, out)
-        obs = self._obs(idx, q, speed, load, info["wear_rate_mm3_h"] / 1e9)
+        obs = self._obs(idx, q, speed, load, out, info["wear_rate_mm3_h"] / 1e9)
         return obs, reward.astype(np.float64), terminated, truncated, info
 
     def close_extras(self, **kwargs):
