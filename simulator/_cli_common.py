@@ -10,8 +10,19 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
+import tempfile
+from pathlib import Path
 
-__all__ = ["CLIError", "_range", "_Parser"]
+__all__ = [
+    "CLIError",
+    "_range",
+    "_Parser",
+    "PLOT_SUFFIXES",
+    "prepare_outputs",
+    "silence_broken_pipe",
+]
 
 
 class CLIError(Exception):
@@ -47,3 +58,113 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(2, f"bigend: error: {message}\n")
+
+
+#: Figure formats ``--plot`` accepts (matplotlib's savefig formats without a backend extra).
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not p.exists():
+        if p.parent == p:
+            break
+        p = p.parent
+    return p
+
+
+def _probe_writable(flag: str, shown: str, folder: Path) -> None:
+    """Create and remove a probe file in ``folder`` (os.access is blind to root and ACLs)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".bigend-probe-", dir=folder)
+    except OSError as exc:
+        raise CLIError(
+            f"{flag} {shown}: folder {folder} is not writable ({exc.strerror})"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def _check_target(flag: str, text, *, is_dir: bool, suffixes=None) -> Path:
+    if not isinstance(text, (str, os.PathLike)) or not str(text).strip():
+        what = "folder" if is_dir else "file"
+        raise CLIError(f"{flag} {text!r}: give a {what} path (an empty path writes nothing)")
+    shown = str(text)
+    path = Path(os.path.expanduser(shown))
+    if is_dir:
+        if path.exists() and not path.is_dir():
+            raise CLIError(f"{flag} {shown}: exists and is not a folder")
+        folder = path
+    else:
+        if shown.endswith(("/", os.sep)) or path.is_dir():
+            raise CLIError(f"{flag} {shown}: is a folder; give a file path")
+        if suffixes is not None and path.suffix.lower() not in suffixes:
+            raise CLIError(
+                f"{flag} {shown}: unsupported file type {path.suffix or '(none)'!r}; "
+                f"allowed {', '.join(suffixes)}"
+            )
+        if path.exists() and not os.access(path, os.W_OK):
+            raise CLIError(f"{flag} {shown}: exists and is not writable")
+        folder = path.parent
+    anc = _nearest_existing(folder)
+    if not anc.is_dir():
+        raise CLIError(f"{flag} {shown}: {anc} is a file, not a folder")
+    _probe_writable(flag, shown, anc)
+    return path
+
+
+def prepare_outputs(files=None, dirs=None, *, suffixes=None) -> dict:
+    """Check every output path of a command, then make their folders, before any work.
+
+    A command calls this first with all its outputs; either every one can be written
+    (its folder exists or was made, is writable, the name is not a folder, the suffix is
+    one the writer supports) or :class:`CLIError` names the flag and the path and nothing
+    is created.
+
+    Parameters
+    ----------
+    files : mapping of str to path or None
+        ``{"--json": path, ...}``; ``None`` values (flag not given) are skipped.
+    dirs : mapping of str to path or None
+        Output folders, ``{"--out": path}``; made (with parents) once all checks pass.
+    suffixes : mapping of str to sequence of str, optional
+        Allowed lower-case suffixes per file flag, e.g. ``{"--plot": PLOT_SUFFIXES}``.
+
+    Returns
+    -------
+    dict
+        ``{flag: Path}`` of the given outputs.
+    """
+    suffixes = suffixes or {}
+    checked: dict = {}
+    for flag, text in (files or {}).items():
+        if text is not None:
+            checked[flag] = _check_target(flag, text, is_dir=False, suffixes=suffixes.get(flag))
+    for flag, text in (dirs or {}).items():
+        if text is not None:
+            checked[flag] = _check_target(flag, text, is_dir=True)
+    seen: dict = {}
+    for flag, path in checked.items():
+        key = os.path.abspath(path)
+        if key in seen:
+            raise CLIError(f"{flag} and {seen[key]} name the same path {path}")
+        seen[key] = flag
+    for flag, path in checked.items():
+        folder = path if flag in (dirs or {}) else path.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise CLIError(f"{flag} {path}: cannot make folder {folder} ({exc.strerror})") from None
+    return checked
+
+
+def silence_broken_pipe() -> int:
+    """After a ``BrokenPipeError`` on stdout (``bigend ... | head``): point stdout at
+    /dev/null so the interpreter's final flush is quiet, and return the exit status 141
+    (128 + SIGPIPE, what a shell reports for a command killed by a closed pipe)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor
+        pass
+    return 141

@@ -20,7 +20,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from simulator._validation import check_choice, check_range
+from simulator._validation import (
+    ValidationError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+    check_str,
+)
 
 __all__ = [
     "BearingParams",
@@ -77,7 +84,7 @@ class BearingParams:
         check_range("clearance", self.clearance, 1e-6, 2e-3, unit="m")
         check_range("viscosity", self.viscosity, 1e-4, 1.0, unit="Pa s")
         if self.clearance >= 0.1 * self.radius:
-            raise ValueError(
+            raise ValidationError(
                 f"clearance={self.clearance} m must be below 0.1*radius={0.1 * self.radius} m "
                 "for thin-film (Reynolds) theory to hold"
             )
@@ -132,7 +139,7 @@ class EngineParams:
         check_range("crank_radius", self.crank_radius, 0.005, 0.5, unit="m")
         check_range("rod_length", self.rod_length, 0.02, 2.0, unit="m")
         if self.rod_length <= 1.5 * self.crank_radius:
-            raise ValueError(
+            raise ValidationError(
                 f"rod_length={self.rod_length} m must exceed 1.5*crank_radius="
                 f"{1.5 * self.crank_radius} m for a working slider-crank"
             )
@@ -143,11 +150,18 @@ class EngineParams:
         check_range("crank_inertia", self.crank_inertia, 1e-3, 100.0, unit="kg m^2")
         check_range("bore", self.bore, 0.01, 1.0, unit="m")
         check_range("compression_ratio", self.compression_ratio, 2.0, 30.0, lo_open=True)
-        fo = tuple(int(c) for c in self.firing_order)
+        fo = self.firing_order
+        if isinstance(fo, (str, bytes)) or not hasattr(fo, "__len__") or len(fo) != 4:
+            raise ValidationError(f"firing_order={fo!r} must be a permutation of (1, 2, 3, 4)")
+        fo = tuple(check_int(f"firing_order[{k}]", c, 1, 4) for k, c in enumerate(fo))
         object.__setattr__(self, "firing_order", fo)
         if sorted(fo) != [1, 2, 3, 4]:
-            raise ValueError(f"firing_order={fo!r} must be a permutation of (1, 2, 3, 4)")
-        check_choice("monitored_cylinder", int(self.monitored_cylinder), {1, 2, 3, 4})
+            raise ValidationError(f"firing_order={fo!r} must be a permutation of (1, 2, 3, 4)")
+        object.__setattr__(
+            self,
+            "monitored_cylinder",
+            check_int("monitored_cylinder", self.monitored_cylinder, 1, 4),
+        )
 
     @property
     def piston_area(self) -> float:
@@ -231,7 +245,7 @@ class CombustionParams:
         check_range("intake_temperature", self.intake_temperature, 200.0, 600.0, unit="K")
         check_range("exhaust_open_deg", self.exhaust_open_deg, 90.0, 170.0, unit="deg")
         if self.start_deg + self.duration_deg >= self.exhaust_open_deg:
-            raise ValueError(
+            raise ValidationError(
                 f"combustion end start_deg+duration_deg={self.start_deg + self.duration_deg} deg "
                 f"must precede exhaust_open_deg={self.exhaust_open_deg} deg"
             )
@@ -415,6 +429,7 @@ class WearParams:
     def __post_init__(self):
         check_choice("mode", self.mode, {"paper", "mixed"})
         check_range("h_limit", self.h_limit, 0.0, 1e-4, unit="m")
+        check_bool("asperity_in_loop", self.asperity_in_loop)
         object.__setattr__(self, "asperity_in_loop", bool(self.asperity_in_loop))
 
 
@@ -455,17 +470,14 @@ class SolverParams:
     def __post_init__(self):
         check_range("rtol", self.rtol, 1e-12, 1e-2)
         check_range("atol_e", self.atol_e, 1e-16, 1e-6, unit="m")
-        check_range("warmup_cycles", self.warmup_cycles, 0, 1000)
-        check_range("points_per_cycle", self.points_per_cycle, 16, 1_000_000)
-        check_range("mobility_points", self.mobility_points, 36, 100_000)
-        check_range("max_steps", self.max_steps, 100, 1e9)
-        object.__setattr__(self, "mobility_points", int(self.mobility_points))
-        object.__setattr__(self, "warmup_cycles", int(self.warmup_cycles))
-        object.__setattr__(self, "points_per_cycle", int(self.points_per_cycle))
-        object.__setattr__(self, "max_steps", int(self.max_steps))
-        if self.dense_output not in (True, False):
-            raise ValueError(f"dense_output={self.dense_output!r}: must be True or False")
-        object.__setattr__(self, "dense_output", bool(self.dense_output))
+        for name, lo, hi in (
+            ("warmup_cycles", 0, 1000),
+            ("points_per_cycle", 16, 1_000_000),
+            ("mobility_points", 36, 100_000),
+            ("max_steps", 100, 1_000_000_000),
+        ):
+            object.__setattr__(self, name, check_int(name, getattr(self, name), lo, hi))
+        object.__setattr__(self, "dense_output", check_bool("dense_output", self.dense_output))
 
 
 @dataclass(frozen=True)
@@ -493,9 +505,9 @@ class ModelOptions:
     def __post_init__(self):
         check_choice("force_model", self.force_model, set(FORCE_MODELS))
         check_choice("dynamics", self.dynamics, set(DYNAMICS))
-        object.__setattr__(self, "half_factor", bool(self.half_factor))
+        object.__setattr__(self, "half_factor", check_bool("half_factor", self.half_factor))
         if self.half_factor and self.force_model != "long":
-            raise ValueError(
+            raise ValidationError(
                 f"half_factor=True is the printed factor of the long-bearing eqs 23-24; it is "
                 f"allowed only with force_model='long', got force_model={self.force_model!r}"
             )
@@ -518,6 +530,7 @@ class SimulationParams:
     name: str = "custom"
 
     def __post_init__(self):
+        check_str("name", self.name)
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "name":
@@ -526,7 +539,7 @@ class SimulationParams:
             if isinstance(v, Mapping):
                 object.__setattr__(self, f.name, from_mapping(typ, v))
             elif not isinstance(v, typ):
-                raise TypeError(f"{f.name} must be a {typ.__name__} or a mapping, got {v!r}")
+                raise ValidationError(f"{f.name} must be a {typ.__name__} or a mapping, got {v!r}")
 
     def with_(self, **changes) -> SimulationParams:
         """Return a copy with ``section__field=value`` or whole sections replaced.
@@ -539,7 +552,7 @@ class SimulationParams:
             if "__" in key:
                 sec, fld = key.split("__", 1)
                 if sec not in _FIELD_TYPES:
-                    raise ValueError(f"unknown parameter section {sec!r} in {key!r}")
+                    raise ValidationError(f"unknown parameter section {sec!r} in {key!r}")
                 sections.setdefault(sec, {})[fld] = val
             else:
                 direct[key] = val
@@ -549,7 +562,9 @@ class SimulationParams:
             names = {f.name for f in fields(cur)}
             bad = set(upd) - names
             if bad:
-                raise ValueError(f"unknown field(s) {sorted(bad)} of {sec}; known: {sorted(names)}")
+                raise ValidationError(
+                    f"unknown field(s) {sorted(bad)} of {sec}; known: {sorted(names)}"
+                )
             out = replace(out, **{sec: replace(cur, **upd)})
         return out
 
@@ -579,7 +594,7 @@ def from_mapping(cls, data: Mapping):
     names = {f.name for f in fields(cls)}
     bad = set(data) - names
     if bad:
-        raise ValueError(
+        raise ValidationError(
             f"unknown field(s) {sorted(bad)} for {cls.__name__}; known: {sorted(names)}"
         )
     kwargs = dict(data)
@@ -606,8 +621,11 @@ class OperatingPoint:
     load_nm: float
 
     def __post_init__(self):
-        check_range("speed_rpm", self.speed_rpm, 500.0, 6000.0, unit="rpm")
-        check_range("load_nm", self.load_nm, 0.0, 200.0, unit="N m")
+        v = check_range("speed_rpm", self.speed_rpm, 500.0, 6000.0, unit="rpm")
+        object.__setattr__(self, "speed_rpm", v)
+        object.__setattr__(
+            self, "load_nm", check_range("load_nm", self.load_nm, 0.0, 200.0, unit="N m")
+        )
 
     @property
     def omega(self) -> float:
