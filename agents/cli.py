@@ -22,7 +22,7 @@ from agents.evaluation.cli import add_evaluate_parser
 from agents.prognostics.cli import add_evaluate_rul_parser, add_fit_rul_parser
 from agents.rollout import add_rollout_parser
 from agents.train import add_train_parser
-from simulator._cli_common import CLIError, _Parser
+from simulator._cli_common import CLIError, _Parser, silence_broken_pipe
 from simulator.cli import (
     add_orbit_parser,
     add_paper_parser,
@@ -52,16 +52,29 @@ def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(
         prog="bigend", description="Big-end bearing simulator, wear, vibration and RL envs"
     )
-    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    sub = ap.add_subparsers(dest="cmd", metavar="SUBCOMMAND", parser_class=_Parser)
     for add in SUBCOMMANDS:
         add(sub)
     return ap
 
 
 def main(argv=None) -> int:
-    a = build_parser().parse_args(argv)
+    ap = build_parser()
+    a = ap.parse_args(argv)
+    if a.cmd is None:
+        names = ", ".join(ap._subparsers._group_actions[0].choices)
+        print(
+            f"bigend: error: give a subcommand, one of: {names} (bigend SUBCOMMAND --help)",
+            file=sys.stderr,
+        )
+        return 2
     try:
-        return int(a.func(a) or 0)
+        rc = int(a.func(a) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return rc
+    except BrokenPipeError:
+        # `bigend ... | head`: the reader left; no traceback
+        return silence_broken_pipe()
     except CLIError as exc:
         print(f"bigend: error: {exc}", file=sys.stderr)
         return 2
@@ -69,6 +82,13 @@ def main(argv=None) -> int:
         # parameter dataclasses raise ValueError naming the parameter and its range
         print(f"bigend: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:
+        # the simulator's SimulationError (imported lazily: the parser loads no physics)
+        result = sys.modules.get("simulator.dynamics.result")
+        if result is None or not isinstance(exc, result.SimulationError):
+            raise
+        print(f"bigend: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import sys
 
-from simulator._cli_common import CLIError, _range
+from simulator._cli_common import PLOT_SUFFIXES, CLIError, _range, prepare_outputs
 
 __all__ = [
     "add_simulate_parser",
@@ -27,13 +27,23 @@ __all__ = [
 def _add_sim_args(p, *, default_cycles=None):
     from simulator.params import DYNAMICS, FORCE_MODELS, PRESETS
 
-    p.add_argument("--speed-rpm", type=_range("--speed-rpm", 500, 6000, unit="rpm"), required=True)
-    p.add_argument("--load-nm", type=_range("--load-nm", 0, 200, unit="N m"), required=True)
+    p.add_argument(
+        "--speed-rpm",
+        type=_range("--speed-rpm", 500, 6000, unit="rpm"),
+        required=True,
+        help=f"crank speed set-point [rpm], 500-6000; {_JOINT_HELP}",
+    )
+    p.add_argument(
+        "--load-nm",
+        type=_range("--load-nm", 0, 200, unit="N m"),
+        required=True,
+        help="brake torque [N m], 0-200, within the joint limits of --speed-rpm",
+    )
     p.add_argument(
         "--clearance-um",
         type=_range("--clearance-um", 1, 2000, unit="um"),
         default=None,
-        help="radial clearance [um] (preset: 100)",
+        help="radial clearance [um], 1-2000 (preset: 100)",
     )
     p.add_argument("--preset", choices=PRESETS, default="default")
     p.add_argument("--force-model", choices=FORCE_MODELS, default=None)
@@ -43,8 +53,18 @@ def _add_sim_args(p, *, default_cycles=None):
         "--cycles",
         type=_range("--cycles", 1, 1000, integer=True),
         default=default_cycles,
-        help="cycles integrated in all (warm-up + reported)",
+        help="cycles integrated in all (warm-up + reported), 1-1000; the integrator's step "
+        "budget is per cycle",
     )
+
+
+#: The joint speed/load limits, as ``--help`` states them.
+_JOINT_HELP = (
+    "the pair is checked jointly: the load must need no more than 1.05 bar intake pressure "
+    "(at 6000 rpm about 60 N m at most with the default preset) and the cycle-mean "
+    "speed must hold within 1 %% of the set-point (at 500 rpm about 60 N m at most); a pair "
+    "outside is refused with exit 2"
+)
 
 
 def _params_from_args(a):
@@ -63,6 +83,10 @@ def _params_from_args(a):
 
 
 def cmd_simulate(a) -> int:
+    prepare_outputs(
+        {"--json": a.json, "--csv": a.csv, "--plot": a.plot},
+        suffixes={"--json": (".json",), "--csv": (".csv",), "--plot": PLOT_SUFFIXES},
+    )
     from simulator.dynamics.cycle import simulate
     from simulator.io import write_json
 
@@ -96,9 +120,24 @@ def add_simulate_parser(subparsers):
 
 def cmd_orbit(a) -> int:
     if a.period_deg not in (360.0, 720.0):
-        sys.stderr.write(f"bigend: error: --period-deg={a.period_deg:g} must be 360 or 720\n")
-        raise SystemExit(2)
-    from simulator.bearing.orbit import read_load_csv, solve_orbit
+        raise CLIError(f"--period-deg={a.period_deg:g} must be 360 or 720")
+    if a.crank_rpm is None and a.journal_rpm == 0:
+        raise CLIError(
+            "--journal-rpm 0 needs --crank-rpm (the rate of the load diagram's crank angle, "
+            "|--journal-rpm| by default), in (0, 20000] rpm"
+        )
+    if a.clearance_um * 1e-3 > 0.05 * a.diameter_mm:
+        raise CLIError(
+            f"--clearance-um={a.clearance_um:g} is out of range for --diameter-mm="
+            f"{a.diameter_mm:g}; allowed (0, {50.0 * a.diameter_mm:g}] um (5 % of the diameter)"
+        )
+    prepare_outputs(
+        {"--json": a.json, "--plot": a.plot},
+        suffixes={"--json": (".json",), "--plot": PLOT_SUFFIXES},
+    )
+    import warnings
+
+    from simulator.bearing.orbit import OrbitNotClosedWarning, read_load_csv, solve_orbit
     from simulator.io import write_json
 
     try:
@@ -107,17 +146,19 @@ def cmd_orbit(a) -> int:
         raise CLIError(f"--load-csv {a.load_csv}: no such file") from None
     except ValueError as exc:
         raise CLIError(f"--load-csv: {exc}") from None
-    orb = solve_orbit(
-        load,
-        journal_rpm=a.journal_rpm,
-        sleeve_rpm=a.sleeve_rpm,
-        diameter=a.diameter_mm * 1e-3,
-        length=a.length_mm * 1e-3,
-        clearance=a.clearance_um * 1e-6,
-        viscosity=a.viscosity_pas,
-        force_model=a.force_model,
-        crank_rpm=a.crank_rpm,
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OrbitNotClosedWarning)  # reported below, by exit code
+        orb = solve_orbit(
+            load,
+            journal_rpm=a.journal_rpm,
+            sleeve_rpm=a.sleeve_rpm,
+            diameter=a.diameter_mm * 1e-3,
+            length=a.length_mm * 1e-3,
+            clearance=a.clearance_um * 1e-6,
+            viscosity=a.viscosity_pas,
+            force_model=a.force_model,
+            crank_rpm=a.crank_rpm,
+        )
     s = orb.summary()
     if a.json:
         write_json(a.json, s)
@@ -126,6 +167,14 @@ def cmd_orbit(a) -> int:
 
         plot_orbit(orb, a.plot, title=f"orbit: {a.load_csv}")
     print(json.dumps(s))
+    if not orb.closed:
+        print(
+            f"bigend: warning: the orbit did not close within {orb.periods} periods (successive "
+            f"periods differ by {orb.closure:.3g} of the clearance, tolerance {orb.tol:g}); the "
+            "result is not periodic (exit 3)",
+            file=sys.stderr,
+        )
+        return 3
     return 0
 
 
@@ -133,8 +182,18 @@ def add_orbit_parser(subparsers):
     """``bigend orbit``: a bearing-only orbit under a load-diagram CSV."""
     from simulator.bearing.films import MODEL_IDS
 
-    p = subparsers.add_parser("orbit", help="bearing-only orbit under a load-diagram CSV")
-    p.add_argument("--load-csv", required=True, help="columns crank_deg, Fx_N, Fy_N")
+    p = subparsers.add_parser(
+        "orbit",
+        help="bearing-only orbit under a load-diagram CSV",
+        description="Bearing-only orbit under a load-diagram CSV. Exit 0: closed orbit; "
+        "2: bad argument or CSV; 3: the orbit did not close (summary printed, outputs "
+        "written, a warning on stderr).",
+    )
+    p.add_argument(
+        "--load-csv",
+        required=True,
+        help="columns crank_deg, Fx_N, Fy_N; UTF-8 (BOM allowed) or UTF-16 with BOM",
+    )
     p.add_argument(
         "--journal-rpm", type=_range("--journal-rpm", -20000, 20000, unit="rpm"), required=True
     )
@@ -158,13 +217,14 @@ def add_orbit_parser(subparsers):
     )
     p.add_argument("--period-deg", type=_range("--period-deg", 360, 720), default=720.0)
     p.add_argument("--force-model", choices=sorted(MODEL_IDS), default="short")
-    p.add_argument("--json")
-    p.add_argument("--plot")
+    p.add_argument("--json", help="write the summary JSON here")
+    p.add_argument("--plot", help="write a figure of the orbit here (.png, .pdf, .svg, ...)")
     p.set_defaults(func=cmd_orbit)
     return p
 
 
 def cmd_paper(a) -> int:
+    prepare_outputs(dirs={"--out": a.out})
     from simulator.study.paper import run_paper
 
     presets = ("paper", "default") if a.preset == "both" else (a.preset,)
@@ -200,6 +260,10 @@ def add_paper_parser(subparsers):
 
 
 def cmd_vibration(a) -> int:
+    prepare_outputs(
+        {"--json": a.json, "--plot": a.plot},
+        suffixes={"--json": (".json",), "--plot": PLOT_SUFFIXES},
+    )
     from simulator.vibration.report import run_vibration
 
     out = run_vibration(
@@ -229,7 +293,7 @@ def add_vibration_parser(subparsers):
     p.add_argument("--cycles", type=_range("--cycles", 1, 256, integer=True), default=16)
     p.add_argument("--seed", type=_range("--seed", 0, 2**63 - 1, integer=True), default=0)
     p.add_argument("--preset", choices=("paper", "default"), default="default")
-    p.add_argument("--json")
-    p.add_argument("--plot")
+    p.add_argument("--json", help="write the features JSON here")
+    p.add_argument("--plot", help="write the figure here (.png, .pdf, .svg, ...)")
     p.set_defaults(func=cmd_vibration)
     return p

@@ -11,25 +11,33 @@ Load-diagram CSV: a header row with columns ``crank_deg``, ``Fx_N``, ``Fy_N`` (a
 accepted: ``angle_deg``/``theta_deg``, ``Fx``/``fx``, ``Fy``/``fy``), the load applied
 TO THE JOURNAL by the rest of the machine in a fixed frame, angles strictly increasing,
 covering one period (the first angle at most the period's first sample, the last below
-first + period).
+first + period). UTF-8 (with or without the byte-order mark Excel writes) and UTF-16
+with a byte-order mark are read; comma, semicolon or tab separated. Anything else is
+refused with the file named.
+
+An orbit that has not repeated within ``max_periods`` is returned with
+``OrbitResult.closed`` False and an :class:`OrbitNotClosedWarning`.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from simulator._validation import check_choice, check_range
+from simulator._validation import ValidationError, check_choice, check_int, check_range
 from simulator.bearing.films import MODEL_IDS
 from simulator.bearing.mobility import mobility_orbit
 
 __all__ = [
     "LoadDiagram",
     "OrbitResult",
+    "OrbitNotClosedWarning",
     "read_load_csv",
     "solve_orbit",
 ]
@@ -64,7 +72,8 @@ class LoadDiagram:
     period_deg: float = 720.0
 
     def __post_init__(self):
-        check_choice("period_deg", float(self.period_deg), {360.0, 720.0})
+        pd_ = check_range("period_deg", self.period_deg, 360.0, 720.0, unit="deg")
+        check_choice("period_deg", pd_, {360.0, 720.0})
         a = np.asarray(self.crank_deg, dtype=float)
         fx = np.asarray(self.fx, dtype=float)
         fy = np.asarray(self.fy, dtype=float)
@@ -106,10 +115,54 @@ class LoadDiagram:
         return grid, fx, fy
 
 
+class OrbitNotClosedWarning(RuntimeWarning):
+    """The orbit did not repeat within ``max_periods`` to the closure tolerance."""
+
+
+def _decode_csv(path, raw: bytes) -> str:
+    """Text of a CSV file: UTF-8 (BOM or not) or UTF-16 with a BOM; errors name the file."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        enc = "utf-8-sig"
+    elif raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        enc = "utf-16"
+    else:
+        if b"\x00" in raw:
+            raise ValidationError(
+                f"load CSV {path}: contains NUL bytes, so it is binary or UTF-16 without a "
+                "byte-order mark; save it as UTF-8 CSV"
+            )
+        enc = "utf-8"
+    try:
+        return raw.decode(enc)
+    except UnicodeDecodeError as exc:
+        raise ValidationError(
+            f"load CSV {path}: not {enc.upper()} text (byte {exc.start}: "
+            f"{raw[exc.start : exc.start + 1]!r}); save it as UTF-8 CSV"
+        ) from None
+
+
 def read_load_csv(path, period_deg: float = 720.0) -> LoadDiagram:
-    """Read a load diagram CSV (see module docstring); errors name the missing column."""
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
+    """Read a load diagram CSV (see module docstring); errors name the file and the
+    missing column.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+    period_deg : float
+        Period of the diagram, 360 or 720 [deg].
+    """
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except IsADirectoryError:
+        raise ValidationError(f"load CSV {path}: is a folder, not a file") from None
+    except PermissionError:
+        raise ValidationError(f"load CSV {path}: not readable (permission denied)") from None
+    text = _decode_csv(path, raw)
+    first = text.splitlines()[0] if text.strip() else ""
+    delim = max((",", ";", "\t"), key=first.count) if first else ","
+    rows = list(csv.reader(io.StringIO(text, newline=""), delimiter=delim))
     if not rows:
         raise ValueError(f"load CSV {path} is empty")
     header = [h.strip() for h in rows[0]]
@@ -133,7 +186,10 @@ def read_load_csv(path, period_deg: float = 720.0) -> LoadDiagram:
         except (ValueError, IndexError):
             raise ValueError(f"load CSV {path} row {k}: cannot read numbers from {r}") from None
     arr = np.array(data, dtype=float).reshape(-1, 3)
-    return LoadDiagram(arr[:, 0], arr[:, 1], arr[:, 2], period_deg)
+    try:
+        return LoadDiagram(arr[:, 0], arr[:, 1], arr[:, 2], period_deg)
+    except ValueError as exc:
+        raise ValidationError(f"load CSV {path}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -162,6 +218,12 @@ class OrbitResult:
     periods: int
     closure: float
     wall_s: float
+    tol: float = 1e-6
+
+    @property
+    def closed(self) -> bool:
+        """Whether successive periods agreed to ``tol`` (relative to c) [-]."""
+        return bool(self.closure < self.tol)
 
     def summary(self) -> dict:
         i = int(np.argmin(self.hmin))
@@ -173,6 +235,7 @@ class OrbitResult:
             "load_max_N": float(np.hypot(self.fx, self.fy).max()),
             "periods": self.periods,
             "orbit_closure": self.closure,
+            "orbit_closed": self.closed,
             "wall_s": self.wall_s,
         }
 
@@ -224,10 +287,18 @@ def solve_orbit(
     check_range("length", length, 1e-4, 2.0, unit="m")
     check_range("clearance", clearance, 1e-7, 0.05 * diameter, lo_open=True, unit="m")
     check_range("viscosity", viscosity, 1e-5, 10.0, unit="Pa s")
-    check_range("points", points, 16, 1e6)
-    crank = abs(journal_rpm) if crank_rpm is None else crank_rpm
-    check_range("crank_rpm", crank, 0.0, 20000, lo_open=True, unit="rpm")
-    n = int(points)
+    n = check_int("points", points, 16, 1_000_000)
+    max_periods = check_int("max_periods", max_periods, 2, 10_000)
+    check_range("tol", tol, 0.0, 1.0, lo_open=True)
+    if crank_rpm is None:
+        if journal_rpm == 0:
+            raise ValidationError(
+                "journal_rpm=0 gives no default crank_rpm (the rate of the load diagram's "
+                "crank angle, |journal_rpm| by default): give crank_rpm in (0, 20000] rpm"
+            )
+        crank = abs(journal_rpm)
+    else:
+        crank = check_range("crank_rpm", crank_rpm, 0.0, 20000, lo_open=True, unit="rpm")
     grid, fxs, fys = load.resample(n)
     R = diameter / 2.0
     wbar = 0.5 * (journal_rpm + sleeve_rpm) * math.pi / 30.0
@@ -269,6 +340,13 @@ def solve_orbit(
                 break
         prev = out.copy()
     e = np.hypot(out[:, 0], out[:, 1])
+    if not closure < tol:
+        warnings.warn(
+            f"orbit did not close within {periods} periods: successive periods differ by "
+            f"{closure:.3g} of the clearance (tolerance {tol:g}); the result is not periodic",
+            OrbitNotClosedWarning,
+            stacklevel=2,
+        )
     return OrbitResult(
         crank_deg=grid,
         ex=out[:, 0],
@@ -280,4 +358,5 @@ def solve_orbit(
         periods=periods,
         closure=closure,
         wall_s=time.perf_counter() - t0,
+        tol=float(tol),
     )

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from simulator._validation import check_range
+from simulator._validation import ValidationError, check_int, check_range
 from simulator.bearing.mobility import mobility_orbit
 from simulator.dynamics.param_vector import parameter_vector
 from simulator.dynamics.result import CycleResult, SimulationError, _derive
@@ -33,7 +33,15 @@ from simulator.params import OperatingPoint, SimulationParams, default_preset
 
 __all__ = [
     "simulate",
+    "SPEED_HOLD_TOL",
 ]
+
+#: Largest relative departure of the cycle-mean crank speed from the set-point that
+#: :func:`simulate` accepts [-]. At low speed and high load the dynamometer's PI trim
+#: (:class:`~simulator.params.ControlParams`) cannot hold the set-point within the
+#: warm-up (500 rpm / 170 N m settles 10 % low); such a point is refused by name rather
+#: than reported under a set-point it did not run at (issue 12).
+SPEED_HOLD_TOL = 0.01
 
 
 def simulate(
@@ -55,8 +63,9 @@ def simulate(
     params : SimulationParams, optional
         Model parameters; :func:`~simulator.params.default_preset` if omitted.
     cycles : int, optional
-        Total cycles to integrate (warm-up plus the reported one); default
-        ``params.solver.warmup_cycles + 1``.
+        Total cycles to integrate (warm-up plus the reported one), 1-1000; default
+        ``params.solver.warmup_cycles + 1``. The integrator's step budget is
+        ``params.solver.max_steps`` per cycle.
     initial_state : ndarray, optional
         State ``[theta_dot, ex, ey, ex_dot, ey_dot]`` at theta = 0 to warm-start from
         (e.g. ``state_end`` of the previous environment step); the centred journal of
@@ -75,6 +84,15 @@ def simulate(
     Returns
     -------
     CycleResult
+
+    Raises
+    ------
+    ValidationError
+        A bad argument, a load the engine cannot make at that speed (intake pressure,
+        :func:`~simulator.engine.combustion.calibrate_pressure`), or a set-point whose
+        cycle-mean speed departs from it by more than :data:`SPEED_HOLD_TOL`.
+    SimulationError
+        The integrator failed (step limit, step underflow, non-finite state).
     """
     t0 = time.perf_counter()
     if op is None:
@@ -83,7 +101,7 @@ def simulate(
         op = OperatingPoint(speed_rpm, load_nm)
     params = params or default_preset()
     sol = params.solver
-    ncyc = sol.warmup_cycles + 1 if cycles is None else int(check_range("cycles", cycles, 1, 1000))
+    ncyc = sol.warmup_cycles + 1 if cycles is None else check_int("cycles", cycles, 1, 1000)
     fm = params.options.force_model
     if fm == "reynolds":
         from simulator.dynamics.reynolds_cycle import simulate_reynolds
@@ -129,7 +147,17 @@ def simulate(
             ]
         )
         Y, st, Fo = integrate_coupled(
-            theta0, y0, theta_out, P, table, atol, sol.rtol, 1e-4, sol.max_steps, sol.dense_output
+            theta0,
+            y0,
+            theta_out,
+            P,
+            table,
+            atol,
+            sol.rtol,
+            1e-4,
+            # the budget is per cycle (SolverParams.max_steps), the lead counting as one
+            sol.max_steps * (ncyc + (1 if k_lead else 0)),
+            sol.dense_output,
         )
         status = int(st[5])
         if status != 0:
@@ -191,7 +219,7 @@ def simulate(
         arr = res[name]
         if not np.all(np.isfinite(arr)):
             raise SimulationError(f"non-finite {name} in the simulated cycle")
-    return CycleResult(
+    out = CycleResult(
         **res,
         op=op,
         params=params,
@@ -203,3 +231,12 @@ def simulate(
         stats=stats,
         wall_s=time.perf_counter() - t0,
     )
+    dev = out.mean_speed_rpm / op.speed_rpm - 1.0
+    if abs(dev) > SPEED_HOLD_TOL:
+        raise ValidationError(
+            f"speed_rpm={op.speed_rpm:g} cannot be held at load_nm={op.load_nm:g}: the "
+            f"cycle-mean speed is {out.mean_speed_rpm:.1f} rpm ({100 * dev:+.1f} %), beyond the "
+            f"allowed {100 * SPEED_HOLD_TOL:g} % of the set-point; raise the speed or lower "
+            "the load"
+        )
+    return out
