@@ -351,6 +351,9 @@ def run_rollout(
 
 def cmd_rollout(args) -> int:
     """``bigend rollout``: run :func:`run_rollout` from parsed arguments; print the summary."""
+    from simulator._cli_common import prepare_outputs
+
+    prepare_outputs(dirs={"--out": args.out})
     df = run_rollout(
         policy=args.policy,
         speed_rpm=args.speed_rpm,

@@ -832,6 +832,9 @@ def add_train_parser(subparsers):
 
 def cmd_train(args) -> int:
     """``bigend train``: :func:`train`, then :func:`evaluate` into ``<out>/evaluation.json``."""
+    from simulator._cli_common import prepare_outputs
+
+    prepare_outputs(dirs={"--out": args.out})
     override = {}
     if getattr(args, "surrogate_grid", None):
         override["surrogate_grid"] = args.surrogate_grid

@@ -17,7 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from simulator._validation import check_range
+from simulator._validation import (
+    ValidationError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+)
 from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = ["UnitParams", "Response", "EnvPhysics", "full_response", "sample_unit"]
@@ -107,19 +113,24 @@ class EnvPhysics:
     def __post_init__(self):
         from .degradation import EVENTS, SHELLS
 
-        lo, hi = (float(v) for v in self.speed_range_rpm)
-        check_range("speed_range_rpm[0]", lo, 1500.0, 3000.0, unit="rpm")
-        check_range("speed_range_rpm[1]", hi, lo, 3000.0, lo_open=True, unit="rpm")
-        lo2, hi2 = (float(v) for v in self.load_range_nm)
-        check_range("load_range_nm[0]", lo2, 50.0, 110.0, unit="N m")
-        check_range("load_range_nm[1]", hi2, lo2, 110.0, lo_open=True, unit="N m")
+        for name in ("speed_range_rpm", "load_range_nm"):
+            v = getattr(self, name)
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 2:
+                raise ValidationError(f"{name}={v!r} must be a pair (low, high)")
+        lo = check_range("speed_range_rpm[0]", self.speed_range_rpm[0], 1500.0, 3000.0, unit="rpm")
+        hi = check_range(
+            "speed_range_rpm[1]", self.speed_range_rpm[1], lo, 3000.0, lo_open=True, unit="rpm"
+        )
+        lo2 = check_range("load_range_nm[0]", self.load_range_nm[0], 50.0, 110.0, unit="N m")
+        hi2 = check_range(
+            "load_range_nm[1]", self.load_range_nm[1], lo2, 110.0, lo_open=True, unit="N m"
+        )
         object.__setattr__(self, "speed_range_rpm", (lo, hi))
         object.__setattr__(self, "load_range_nm", (lo2, hi2))
         check_range("hours_per_step", self.hours_per_step, 0.0, 1e4, lo_open=True, unit="h")
         check_range("wear_acceleration", self.wear_acceleration, 0.0, 1e6, lo_open=True)
         check_range("wear_coefficient", self.wear_coefficient, 0.0, 1.0, lo_open=True)
-        if self.shell not in SHELLS:
-            raise ValueError(f"shell={self.shell!r}; allowed: {sorted(SHELLS)}")
+        check_choice("shell", self.shell, set(SHELLS))
         check_range("clearance_limit_ratio", self.clearance_limit_ratio, 1.0, 4.0, lo_open=True)
         check_range("film_collapse_ratio", self.film_collapse_ratio, 0.0, 2.0)
         check_range("oil_drain_h", self.oil_drain_h, 1.0, 1e6, unit="h")
@@ -127,19 +138,24 @@ class EnvPhysics:
         check_range("contamination_rate_per_kh", self.contamination_rate_per_kh, 0.0, 100.0)
         check_range("contamination_jump_mean", self.contamination_jump_mean, 0.0, 100.0)
         check_range("contamination_tau_h", self.contamination_tau_h, 0.01, 1e5, unit="h")
+        if isinstance(self.terminal_events, (str, bytes)):
+            raise ValidationError(
+                f"terminal_events={self.terminal_events!r} must be a sequence of event names "
+                f"from {list(EVENTS)}, not one string"
+            )
         te = tuple(self.terminal_events)
-        bad = [e for e in te if e not in EVENTS]
+        bad = [e for e in te if not isinstance(e, str) or e not in EVENTS]
         if bad or not te:
             raise ValueError(
                 f"terminal_events={te!r}: each must be one of {list(EVENTS)}, at least one"
             )
         object.__setattr__(self, "terminal_events", te)
         check_range("failure_penalty_kwh", self.failure_penalty_kwh, 0.0, 1e7, unit="kWh")
-        check_range("n_cycles", self.n_cycles, 1, 256)
+        object.__setattr__(self, "n_cycles", check_int("n_cycles", self.n_cycles, 1, 256))
         check_range("fs", self.fs, 8000.0, 1e6, unit="Hz")
-        check_range("signal_samples", self.signal_samples, 256, 2**22)
-        object.__setattr__(self, "n_cycles", int(self.n_cycles))
-        object.__setattr__(self, "signal_samples", int(self.signal_samples))
+        object.__setattr__(
+            self, "signal_samples", check_int("signal_samples", self.signal_samples, 256, 2**22)
+        )
 
     def action_to_setpoint(self, action):
         """Map actions in [-1, 1] to (speed [rpm], load [N m]) linearly; clips first."""
@@ -191,13 +207,30 @@ class UnitParams:
     structure_seed: int
 
     def __post_init__(self):
-        check_range("clearance_um", self.clearance0 * 1e6, 30.0, 300.0, unit="um")
-        check_range("viscosity_pas", self.viscosity, 0.003, 0.05, unit="Pa s")
-        check_range("roughness_um", self.roughness * 1e6, 0.05, 1.0, unit="um")
-        check_range("wear_multiplier", self.wear_multiplier, 0.01, 100.0)
-        check_range("structure_seed", self.structure_seed, 0, 2**63 - 1)
-        object.__setattr__(self, "structure_seed", int(self.structure_seed))
+        # checked in the options' micrometres, rounded to 1e-9 um (1e-15 m) so that the
+        # documented bounds survive the um -> m -> um round trip (0.05e-6 * 1e6 != 0.05)
+        for name, fld in (("clearance_um", "clearance0"), ("roughness_um", "roughness")):
+            v = getattr(self, fld)
+            check_range(fld, v, unit="m")
+            lo, hi = UNIT_OPTION_RANGES[name]
+            check_range(name, round(float(v) * 1e6, 9), lo, hi, unit="um")
+        check_range(
+            "viscosity_pas", self.viscosity, *UNIT_OPTION_RANGES["viscosity_pas"], unit="Pa s"
+        )
+        check_range("wear_multiplier", self.wear_multiplier, *UNIT_OPTION_RANGES["wear_multiplier"])
+        object.__setattr__(
+            self, "structure_seed", check_int("structure_seed", self.structure_seed, 0, 2**63 - 1)
+        )
 
+
+#: Documented ranges of the unit reset options, in the options' units (um, Pa s, -);
+#: the surrogate table's box (``ResponseTable.check_unit``) may be narrower.
+UNIT_OPTION_RANGES = {
+    "clearance_um": (30.0, 300.0),
+    "viscosity_pas": (0.003, 0.05),
+    "roughness_um": (0.05, 1.0),
+    "wear_multiplier": (0.01, 100.0),
+}
 
 #: reset(options=...) keys and the UnitParams field each sets (with unit conversion).
 OPTION_KEYS = {
@@ -214,13 +247,9 @@ def reset_hours_stochastic(options: dict) -> tuple[float, bool]:
     hours = options.get("operating_hours", 0.0)
     if hours is None:
         hours = 0.0
-    if isinstance(hours, bool) or not isinstance(hours, int | float | np.integer | np.floating):
-        raise TypeError(f"reset option operating_hours must be a number [h], got {hours!r}")
-    check_range("operating_hours", float(hours), 0.0, 1e7, unit="h")
+    hours = check_range("reset option operating_hours", hours, 0.0, 1e7, unit="h")
     st = options.get("stochastic", True)
-    if not isinstance(st, bool | np.bool_):
-        raise TypeError(f"reset option stochastic must be a bool, got {st!r}")
-    return float(hours), bool(st)
+    return hours, check_bool("reset option stochastic", st)
 
 
 def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitParams:
@@ -246,8 +275,83 @@ def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitPa
         for key, (fld, scale) in OPTION_KEYS.items():
             if key in options and options[key] is not None:
                 v = options[key]
-                vals[fld] = int(v) if fld == "structure_seed" else float(v) * scale
+                if fld == "structure_seed":
+                    vals[fld] = check_int(f"reset option {key}", v, 0, 2**63 - 1)
+                else:
+                    lo, hi = UNIT_OPTION_RANGES[key]
+                    u = {"clearance_um": "um", "roughness_um": "um", "viscosity_pas": "Pa s"}
+                    vals[fld] = check_range(f"reset option {key}", v, lo, hi, unit=u.get(key, ""))
+                    vals[fld] *= scale
     return UnitParams(**vals)
+
+
+def physics_from(physics) -> EnvPhysics:
+    """``physics`` env kwarg: None (defaults), an :class:`EnvPhysics` or a mapping of its
+    fields (Gymnasium's ``EnvSpec`` turns dataclasses into dicts); unknown keys named."""
+    from collections.abc import Mapping
+    from dataclasses import fields
+
+    if physics is None:
+        return EnvPhysics()
+    if isinstance(physics, EnvPhysics):
+        return physics
+    if not isinstance(physics, Mapping):
+        raise ValidationError(f"physics must be an EnvPhysics or a mapping, got {physics!r}")
+    names = {f.name for f in fields(EnvPhysics)}
+    bad = sorted(str(k) for k in physics if k not in names)
+    if bad:
+        raise ValidationError(f"unknown physics field(s) {bad}; known: {sorted(names)}")
+    return EnvPhysics(**dict(physics))
+
+
+def check_actions(actions, action_type: str, shape: tuple, n_discrete: int):
+    """An action (or a batch of them) checked by name, as the single and vector env take it.
+
+    Parameters
+    ----------
+    actions : array-like
+        Continuous: real numbers of ``shape + (2,)``, finite. Discrete: integers (not
+        bools, not floats such as 2.7, which are refused rather than truncated) of
+        ``shape``, each in ``[0, n_discrete - 1]``.
+    action_type : str
+        ``"continuous"`` or ``"discrete"``.
+    shape : tuple
+        Batch shape: ``()`` for the single env, ``(num_envs,)`` for the vector env.
+    n_discrete : int
+        Number of discrete actions.
+
+    Returns
+    -------
+    ndarray
+        float64 of ``shape + (2,)`` or int64 of ``shape``.
+    """
+    what = "action" if shape == () else "actions"
+    a = np.asarray(actions)
+    if action_type == "discrete":
+        if a.dtype.kind not in "iu":
+            raise ValidationError(
+                f"discrete {what} must be integers in [0, {n_discrete - 1}], got {actions!r} "
+                f"(dtype {a.dtype})"
+            )
+        if a.shape != shape:
+            raise ValidationError(f"discrete {what} must have shape {shape}, got {a.shape}")
+        if np.any((a < 0) | (a >= n_discrete)):
+            raise ValidationError(
+                f"discrete {what}={actions!r} is out of range; allowed [0, {n_discrete - 1}]"
+            )
+        return a.astype(np.int64)
+    want = shape + (2,)
+    if a.dtype.kind not in "iuf":
+        raise ValidationError(
+            f"{what} must be real numbers of shape {want}, got {actions!r} (dtype {a.dtype})"
+        )
+    if a.shape != want:
+        raise ValidationError(f"{what} must have shape {want}, got {a.shape}")
+    a = a.astype(np.float64)
+    if not np.all(np.isfinite(a)):
+        verb = "contains" if shape == () else "contain"
+        raise ValidationError(f"{what} {verb} non-finite values: {a}; allowed [-1, 1]")
+    return a
 
 
 @dataclass

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from simulator._validation import check_bool, check_choice, check_int
 from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 from .backend import (
@@ -17,7 +18,9 @@ from .backend import (
     EnvPhysics,
     Response,
     UnitParams,
+    check_actions,
     full_response,
+    physics_from,
     reset_hours_stochastic,
     sample_unit,
 )
@@ -114,30 +117,19 @@ class BearingWearEnv(gym.Env):
         structure: str = "sampled",
         record_signal: bool = False,
     ):
-        if not isinstance(record_signal, bool):
-            raise TypeError(f"record_signal must be a bool, got {record_signal!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode={render_mode!r}; allowed: {self.metadata['render_modes']}"
-            )
-        if obs_mode not in ("features", "state", "signal"):
-            raise ValueError(f"obs_mode={obs_mode!r}; allowed: 'features', 'state', 'signal'")
-        if fidelity not in ("full", "surrogate"):
-            raise ValueError(f"fidelity={fidelity!r}; allowed: 'full', 'surrogate'")
-        if structure not in ("sampled", "nominal"):
-            raise ValueError(f"structure={structure!r}; allowed: 'sampled', 'nominal'")
-        if action_type not in ("continuous", "discrete"):
-            raise ValueError(f"action_type={action_type!r}; allowed: 'continuous', 'discrete'")
+        check_bool("record_signal", record_signal)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        check_choice("obs_mode", obs_mode, ("features", "state", "signal"))
+        check_choice("fidelity", fidelity, ("full", "surrogate"))
+        check_choice("structure", structure, ("sampled", "nominal"))
+        check_choice("action_type", action_type, ("continuous", "discrete"))
         from .surrogate import GRIDS
 
-        if surrogate_grid not in GRIDS:
-            raise ValueError(f"surrogate_grid={surrogate_grid!r}; allowed: {sorted(GRIDS)}")
-        if physics is None:
-            physics = EnvPhysics()
-        elif isinstance(physics, Mapping):
-            physics = EnvPhysics(**dict(physics))
-        elif not isinstance(physics, EnvPhysics):
-            raise TypeError(f"physics must be an EnvPhysics or a mapping, got {physics!r}")
+        check_choice("surrogate_grid", surrogate_grid, sorted(GRIDS))
+        if surrogate_workers is not None:
+            surrogate_workers = check_int("surrogate_workers", surrogate_workers, 1, 1024)
+        physics = physics_from(physics)
         self.render_mode = render_mode
         self.obs_mode = obs_mode
         self.fidelity = fidelity
@@ -334,24 +326,10 @@ class BearingWearEnv(gym.Env):
         }
 
     def _setpoint(self, action):
+        # one checker for the single and the vector env (envs.backend.check_actions)
+        a = check_actions(action, self.action_type, (), len(DISCRETE_ACTIONS))
         if self.action_type == "discrete":
-            if isinstance(action, bool | np.bool_) or not isinstance(action, int | np.integer):
-                if not (
-                    isinstance(action, np.ndarray)
-                    and action.shape == ()
-                    and np.issubdtype(action.dtype, np.integer)
-                ):
-                    raise ValueError(f"discrete action must be an integer, got {action!r}")
-            k = int(action)
-            if not 0 <= k < len(DISCRETE_ACTIONS):
-                raise ValueError(f"discrete action={k} is out of range; allowed [0, 8]")
-            a = DISCRETE_ACTIONS[k]
-        else:
-            a = np.asarray(action, dtype=np.float64)
-            if a.shape != (2,):
-                raise ValueError(f"action must have shape (2,), got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"action contains non-finite values: {a}")
+            a = DISCRETE_ACTIONS[int(a)]
         s, l = self.physics.action_to_setpoint(a)
         return float(s), float(l)
 

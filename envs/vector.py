@@ -19,7 +19,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .backend import EnvPhysics, reset_hours_stochastic, sample_unit
+from simulator._validation import ValidationError, check_choice, check_int
+
+from .backend import EnvPhysics, check_actions, reset_hours_stochastic, sample_unit
 from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
 from .response import surrogate_response
 
@@ -47,16 +49,14 @@ class BearingWearVectorEnv(VectorEnv):
     ):
         from .bearing_wear import BearingWearEnv
 
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs={num_envs} must be >= 1")
-        if fidelity != "surrogate":
-            raise ValueError(
-                "the vector env is the batched surrogate: fidelity must be 'surrogate'"
-            )
-        if obs_mode not in ("features", "state"):
-            raise ValueError(
-                f"obs_mode={obs_mode!r}: the vector env supports 'features' and 'state'"
-            )
+        num_envs = check_int("num_envs", num_envs, 1, 1_000_000)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1, 10**9)
+        if render_mode is not None:
+            raise ValidationError(f"render_mode={render_mode!r}: the vector env does not render")
+        # the vector env is the batched surrogate: fidelity 'surrogate' only
+        check_choice("fidelity", fidelity, ("surrogate",))
+        check_choice("obs_mode", obs_mode, ("features", "state"))
         self._template = BearingWearEnv(
             obs_mode=obs_mode,
             fidelity="surrogate",
@@ -91,12 +91,13 @@ class BearingWearVectorEnv(VectorEnv):
         return self._template.table
 
     def _setpoints(self, actions):
-        a = np.asarray(actions)
-        if self.action_type == "discrete":
-            from .bearing_wear import DISCRETE_ACTIONS
+        from .bearing_wear import DISCRETE_ACTIONS
 
-            a = DISCRETE_ACTIONS[a.astype(np.int64)].astype(np.float64)
-        a = np.asarray(a, dtype=np.float64).reshape(self.num_envs, 2)
+        # the single env's checker, per batch: (num_envs, 2) finite reals or (num_envs,)
+        # integers in [0, 8]; a NaN, -1, 2.7 or a string is refused by name
+        a = check_actions(actions, self.action_type, (self.num_envs,), len(DISCRETE_ACTIONS))
+        if self.action_type == "discrete":
+            a = DISCRETE_ACTIONS[a].astype(np.float64)
         return self.physics.action_to_setpoint(a)
 
     def _batch_state(self):
@@ -162,9 +163,16 @@ class BearingWearVectorEnv(VectorEnv):
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
         else:
+            if isinstance(seed, (str, bytes, bool)) or not hasattr(seed, "__len__"):
+                raise ValidationError(
+                    f"seed={seed!r} must be None, an integer or a list of {n} integers"
+                )
             seeds = list(seed)
             if len(seeds) != n:
-                raise ValueError(f"got {len(seeds)} seeds for {n} environments")
+                raise ValidationError(f"got {len(seeds)} seeds for {n} environments")
+            seeds = [
+                None if s is None else check_int(f"seed[{i}]", s, 0) for i, s in enumerate(seeds)
+            ]
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         idx = np.arange(n)
         self._reset_units(idx, options)

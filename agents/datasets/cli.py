@@ -85,14 +85,13 @@ def add_dataset_parser(subparsers):
 
 def cmd_dataset(args) -> int:
     """Run ``bigend dataset``; 0 when the dataset is complete, 1 when units failed."""
+    from simulator._cli_common import prepare_outputs
+
     from .generate import generate_dataset
 
+    # checks the folder (not a file, writable, parents makeable) and makes it, before work
+    prepare_outputs(dirs={"--out": args.out})
     out = os.path.abspath(args.out)
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise ValueError(f"--out={args.out!r} exists and is not a folder")
-    os.makedirs(out, exist_ok=True)
-    if not os.access(out, os.W_OK):
-        raise ValueError(f"--out={args.out!r} is not writable")
     env_kwargs = {"surrogate_grid": args.surrogate_grid}
     if args.max_steps is not None:
         env_kwargs["max_episode_steps"] = int(args.max_steps)

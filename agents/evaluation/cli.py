@@ -132,8 +132,14 @@ def cmd_evaluate(args) -> int:
             file=sys.stderr,
         )
         return 2
+    from simulator._cli_common import CLIError, prepare_outputs
+
     try:
+        prepare_outputs(dirs={"--out": args.out})
         out = check_out_dir(args.out)
+    except CLIError as exc:
+        print(f"bigend: error: {exc}", file=sys.stderr)
+        return 2
     except ValueError as exc:
         print(f"bigend: error: --out: {exc}", file=sys.stderr)
         return 2

@@ -80,14 +80,9 @@ def add_evaluate_rul_parser(subparsers):
 
 
 def _prepare_out(path, CLIError):
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise CLIError(f"--out {out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CLIError(f"--out {out}: cannot create ({exc.strerror})") from None
-    return out
+    from simulator._cli_common import prepare_outputs
+
+    return prepare_outputs(dirs={"--out": path})["--out"]
 
 
 def _load_data(path, CLIError):
