@@ -143,7 +143,12 @@ class EngineParams:
                 f"rod_length={self.rod_length} m must exceed 1.5*crank_radius="
                 f"{1.5 * self.crank_radius} m for a working slider-crank"
             )
-        check_range("rod_com", self.rod_com, 0.0, self.rod_length, unit="m")
+        check_range("rod_com", self.rod_com, 0.0, 2.0, unit="m")
+        if self.rod_com > self.rod_length:
+            raise ValidationError(
+                f"rod_com={self.rod_com} m must not exceed rod_length={self.rod_length} m "
+                "(the rod's mass centre lies between its pins)"
+            )
         check_range("rod_mass", self.rod_mass, 1e-3, 50.0, unit="kg")
         check_range("rod_inertia", self.rod_inertia, 0.0, 5.0, unit="kg m^2")
         check_range("piston_mass", self.piston_mass, 1e-3, 50.0, unit="kg")
