@@ -32,21 +32,23 @@ class CLIError(Exception):
 def _range(name, lo=None, hi=None, *, lo_open=False, integer=False, unit=""):
     """argparse type that checks a numeric range and names the argument in the error."""
 
+    left = "(" if lo_open else "["
+    u = f" {unit}" if unit else ""
+    rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]{u}"
+
     def conv(text):
         try:
             v = int(text) if integer else float(text)
         except ValueError:
             kind = "an integer" if integer else "a number"
-            raise argparse.ArgumentTypeError(f"{name} must be {kind}, got {text!r}") from None
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {kind} in {rng}, got {text!r}"
+            ) from None
         if integer is False and not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name}={text} is not finite")
+            raise argparse.ArgumentTypeError(f"{name}={text} is not finite; allowed {rng}")
         bad = (lo is not None and (v < lo or (lo_open and v == lo))) or (hi is not None and v > hi)
         if bad:
-            left = "(" if lo_open else "["
-            u = f" {unit}" if unit else ""
-            raise argparse.ArgumentTypeError(
-                f"{name}={text} is out of range; allowed {left}{lo}, {hi}]{u}"
-            )
+            raise argparse.ArgumentTypeError(f"{name}={text} is out of range; allowed {rng}")
         return v
 
     conv.__name__ = name

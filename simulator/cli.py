@@ -158,6 +158,7 @@ def cmd_orbit(a) -> int:
             viscosity=a.viscosity_pas,
             force_model=a.force_model,
             crank_rpm=a.crank_rpm,
+            max_periods=a.max_periods,
         )
     s = orb.summary()
     if a.json:
@@ -217,6 +218,12 @@ def add_orbit_parser(subparsers):
     )
     p.add_argument("--period-deg", type=_range("--period-deg", 360, 720), default=720.0)
     p.add_argument("--force-model", choices=sorted(MODEL_IDS), default="short")
+    p.add_argument(
+        "--max-periods",
+        type=_range("--max-periods", 2, 10000, integer=True),
+        default=40,
+        help="periods integrated at most before the orbit counts as not closed (exit 3)",
+    )
     p.add_argument("--json", help="write the summary JSON here")
     p.add_argument("--plot", help="write a figure of the orbit here (.png, .pdf, .svg, ...)")
     p.set_defaults(func=cmd_orbit)
