@@ -49,7 +49,7 @@ def run_benchmark(path, quick=False, sections=None) -> dict:
 def cmd_benchmark(a) -> int:
     from simulator._cli_common import prepare_outputs
 
-    prepare_outputs({"--json": a.json}, suffixes={"--json": (".json",)})
+    prepare_outputs({"--json": a.json})
     out = run_benchmark(a.json, quick=a.quick, sections=a.sections)
     print(json.dumps(out, indent=2))
     return 0

@@ -156,8 +156,11 @@ class BearingWearVectorEnv(VectorEnv):
         return np.clip(v, 0.0, 1e7).astype(np.float32)
 
     def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
         n = self.num_envs
+        # VectorEnv.reset seeds self.np_random from an int only; a per-env list (the
+        # Gymnasium API) seeds it from its first entry
+        first = seed[0] if isinstance(seed, list | tuple) and len(seed) else seed
+        super().reset(seed=None if isinstance(first, list | tuple) else first)
         if seed is None:
             seeds = [None] * n
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):

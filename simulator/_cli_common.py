@@ -61,6 +61,12 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"bigend: error: {message}\n")
 
+    def _get_values(self, action, arg_strings):
+        # argparse strips a "--" value (``--speed-rpm=--``) and hands back [] unchecked
+        if action.option_strings and action.nargs is None and arg_strings == ["--"]:
+            self.error(f"argument {'/'.join(action.option_strings)}: expected a value, got '--'")
+        return super()._get_values(action, arg_strings)
+
 
 #: Figure formats ``--plot`` accepts (matplotlib's savefig formats without a backend extra).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")

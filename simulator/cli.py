@@ -85,7 +85,7 @@ def _params_from_args(a):
 def cmd_simulate(a) -> int:
     prepare_outputs(
         {"--json": a.json, "--csv": a.csv, "--plot": a.plot},
-        suffixes={"--json": (".json",), "--csv": (".csv",), "--plot": PLOT_SUFFIXES},
+        suffixes={"--plot": PLOT_SUFFIXES},
     )
     from simulator.dynamics.cycle import simulate
     from simulator.io import write_json
@@ -133,7 +133,7 @@ def cmd_orbit(a) -> int:
         )
     prepare_outputs(
         {"--json": a.json, "--plot": a.plot},
-        suffixes={"--json": (".json",), "--plot": PLOT_SUFFIXES},
+        suffixes={"--plot": PLOT_SUFFIXES},
     )
     import warnings
 
@@ -269,7 +269,7 @@ def add_paper_parser(subparsers):
 def cmd_vibration(a) -> int:
     prepare_outputs(
         {"--json": a.json, "--plot": a.plot},
-        suffixes={"--json": (".json",), "--plot": PLOT_SUFFIXES},
+        suffixes={"--plot": PLOT_SUFFIXES},
     )
     from simulator.vibration.report import run_vibration
 

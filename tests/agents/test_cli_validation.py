@@ -212,12 +212,12 @@ def test_solve_orbit_warns_when_not_closed():
 def test_broken_pipe_is_quiet():
     """``bigend ... | head`` ended in a BrokenPipeError traceback."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
-    proc = subprocess.Popen(
+    with subprocess.Popen(
         [sys.executable, "-m", "agents.cli", "simulate", "--speed-rpm", "3000", "--load-nm",
          "50", "--dynamics", "mobility", "--cycles", "1"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=ROOT,
-    )  # fmt: skip
-    proc.stdout.close()  # the reader leaves before the summary is printed
-    err = proc.stderr.read().decode()
-    rc = proc.wait(timeout=300)
+    ) as proc:  # fmt: skip
+        proc.stdout.close()  # the reader leaves before the summary is printed
+        err = proc.stderr.read().decode()
+        rc = proc.wait(timeout=300)
     assert "Traceback" not in err and rc == 141

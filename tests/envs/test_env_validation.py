@@ -70,6 +70,11 @@ def test_reset_option_works_or_is_refused_by_name(env, key, value):
     except ValidationError as exc:
         assert key in str(exc)
         return
+    except ValueError as exc:
+        # the surrogate table's box (envs.surrogate.ResponseTable.check_unit, envs.batch),
+        # narrower than the documented option ranges: refused by name, never clamped
+        assert key in str(exc) and "surrogate table" in str(exc)
+        return
     _finite_result(obs, info)
     if key == "operating_hours" and value is not None:
         assert info["operating_hours"] == float(value)
@@ -155,8 +160,13 @@ def test_env_kwargs_are_checked_by_name(kw, value):
     except ValidationError as exc:
         assert kw in str(exc)
         return
-    # only the documented defaults/values survive from ODD: None where allowed
-    assert value is None and kw in ("surrogate_workers", "physics")
+    # from ODD only the documented values survive: None where allowed, a bool flag, a
+    # worker count
+    assert (
+        (value is None and kw in ("surrogate_workers", "physics"))
+        or (kw == "record_signal" and type(value) is bool)
+        or (kw == "surrogate_workers" and type(value) is int and 1 <= value <= 1024)
+    )
     e.close()
 
 
@@ -175,7 +185,8 @@ def test_vector_env_refuses_what_the_single_env_refuses():
     v = BearingWearVectorEnv(2, surrogate_grid="coarse")
     obs, info = v.reset(seed=[3, 4])
     assert np.all(np.isfinite(obs))
-    with pytest.raises(ValidationError, match="actions"):
+    # BearingWearVectorEnv.step checks first (ValueError), then _setpoints (check_actions)
+    with pytest.raises(ValueError, match="actions"):
         v.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
     with pytest.raises(ValidationError, match="seed"):
         v.reset(seed=[3, 4.5])
@@ -187,7 +198,7 @@ def test_vector_env_refuses_what_the_single_env_refuses():
     d = BearingWearVectorEnv(2, surrogate_grid="coarse", action_type="discrete")
     d.reset(seed=0)
     for bad in (np.array([-1, 0]), np.array([2.7, 1.0]), np.array([True, False])):
-        with pytest.raises(ValidationError, match="actions"):
+        with pytest.raises(ValueError, match="actions"):
             d.step(bad)
     d.close()
     with pytest.raises(ValidationError, match="num_envs"):
