@@ -42,7 +42,7 @@ def _range(name, lo=None, hi=None, *, lo_open=False, integer=False, unit=""):
         except ValueError:
             kind = "an integer" if integer else "a number"
             raise argparse.ArgumentTypeError(
-                f"{name} must be {kind} in {rng}, got {text!r}"
+                f"{name} must be {kind}, got {text!r}; allowed {rng}"
             ) from None
         if integer is False and not math.isfinite(v):
             raise argparse.ArgumentTypeError(f"{name}={text} is not finite; allowed {rng}")
