@@ -19,7 +19,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .backend import EnvPhysics, reset_hours_stochastic, sample_unit
+from simulator._validation import ValidationError, check_choice, check_int
+
+from .backend import EnvPhysics, check_actions, reset_hours_stochastic, sample_unit
 from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
 from .degradation import (
     O_C,
@@ -67,16 +69,14 @@ class BearingWearVectorEnv(VectorEnv):
     ):
         from .bearing_wear import BearingWearEnv
 
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs={num_envs} must be >= 1")
-        if fidelity != "surrogate":
-            raise ValueError(
-                "the vector env is the batched surrogate: fidelity must be 'surrogate'"
-            )
-        if obs_mode not in ("features", "state"):
-            raise ValueError(
-                f"obs_mode={obs_mode!r}: the vector env supports 'features' and 'state'"
-            )
+        num_envs = check_int("num_envs", num_envs, 1, 1_000_000)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1, 10**9)
+        if render_mode is not None:
+            raise ValidationError(f"render_mode={render_mode!r}: the vector env does not render")
+        # the vector env is the batched surrogate: fidelity 'surrogate' only
+        check_choice("fidelity", fidelity, ("surrogate",))
+        check_choice("obs_mode", obs_mode, ("features", "state"))
         self._template = BearingWearEnv(
             obs_mode=obs_mode,
             fidelity="surrogate",
@@ -114,12 +114,13 @@ class BearingWearVectorEnv(VectorEnv):
         return self._template.table
 
     def _setpoints(self, actions):
-        a = np.asarray(actions)
-        if self.action_type == "discrete":
-            from .bearing_wear import DISCRETE_ACTIONS
+        from .bearing_wear import DISCRETE_ACTIONS
 
-            a = DISCRETE_ACTIONS[a.astype(np.int64)].astype(np.float64)
-        a = np.asarray(a, dtype=np.float64).reshape(self.num_envs, 2)
+        # the single env's checker, per batch: (num_envs, 2) finite reals or (num_envs,)
+        # integers in [0, 8]; a NaN, -1, 2.7 or a string is refused by name
+        a = check_actions(actions, self.action_type, (self.num_envs,), len(DISCRETE_ACTIONS))
+        if self.action_type == "discrete":
+            a = DISCRETE_ACTIONS[a].astype(np.float64)
         return self.physics.action_to_setpoint(a)
 
     def _batch_state(self):
@@ -180,21 +181,25 @@ class BearingWearVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options=None):
         n = self.num_envs
+        # VectorEnv.reset seeds self.np_random from an int only; a per-env list (the
+        # Gymnasium API) seeds it from its first entry
+        first = seed[0] if isinstance(seed, list | tuple) and len(seed) else seed
+        super().reset(seed=None if isinstance(first, list | tuple) else first)
         if seed is None:
             seeds = [None] * n
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
         else:
+            if isinstance(seed, (str, bytes, bool)) or not hasattr(seed, "__len__"):
+                raise ValidationError(
+                    f"seed={seed!r} must be None, an integer or a list of {n} integers"
+                )
             seeds = list(seed)
             if len(seeds) != n:
-                raise ValueError(f"got {len(seeds)} seeds for {n} environments")
-            for s_ in seeds:
-                if s_ is not None and (
-                    isinstance(s_, bool) or not isinstance(s_, int | np.integer) or s_ < 0
-                ):
-                    raise ValueError(f"seeds must be non-negative integers or None, got {s_!r}")
-        # VectorEnv.reset seeds its own generator from an int only
-        super().reset(seed=seeds[0] if seeds[0] is not None else None)
+                raise ValidationError(f"got {len(seeds)} seeds for {n} environments")
+            seeds = [
+                None if s is None else check_int(f"seed[{i}]", s, 0) for i, s in enumerate(seeds)
+            ]
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
         idx = np.arange(n)
         self._reset_units(idx, options)
@@ -248,17 +253,7 @@ class BearingWearVectorEnv(VectorEnv):
             raise RuntimeError("the environment is closed")
         n = self.num_envs
         ph = self.physics
-        a = np.asarray(actions)
-        if self.action_type == "continuous":
-            a = np.asarray(a, dtype=np.float64).reshape(n, 2)
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"actions contain non-finite values: {a}")
-        else:
-            if not np.issubdtype(a.dtype, np.integer):
-                raise ValueError(f"discrete actions must be integers, got dtype {a.dtype}")
-            if np.any((a < 0) | (a > 8)):
-                raise ValueError(f"discrete actions {a} out of range; allowed [0, 8]")
-        speed, load = self._setpoints(a)
+        speed, load = self._setpoints(actions)
         done_prev = self._autoreset
         any_done = bool(done_prev.any())
         if any_done:
