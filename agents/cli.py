@@ -22,6 +22,7 @@ from agents.evaluation.cli import add_evaluate_parser
 from agents.prognostics.cli import add_evaluate_rul_parser, add_fit_rul_parser
 from agents.rollout import add_rollout_parser
 from agents.train import add_train_parser
+from envs.cli import add_surrogate_parser
 from simulator._cli_common import CLIError, _Parser
 from simulator.cli import (
     add_orbit_parser,
@@ -45,6 +46,7 @@ SUBCOMMANDS = (
     add_fit_rul_parser,
     add_evaluate_rul_parser,
     add_evaluate_parser,
+    add_surrogate_parser,
 )
 
 

@@ -1,6 +1,7 @@
 """Compiled interpolation of the surrogate table (one kernel for single and vector envs,
 so that both give bit-identical numbers): multilinear for the responses, cubic in log
-speed and log clearance for the log wear rate."""
+speed and log clearance for the log wear rate; and the draw of feature vectors from the
+table's feature bank (:func:`draw_features`)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["interp_table", "RATE_EPS", "soft_log_rate"]
+__all__ = ["interp_table", "draw_features", "RATE_EPS", "soft_log_rate"]
 
 #: Offset of the interpolated wear rate, ``log(rate + RATE_EPS)`` [m^3/s]: 1e-3 of the rate
 #: that takes a nominal bearing to the 4x failure limit in the 1000-step time limit
@@ -143,3 +144,69 @@ def interp_table(table, a0, a1, a2, a3, rough_ax, q, n_rough, out, rate):
                         lr1 += w * row[j + 1]
         v = lr0 * (1.0 - fr) + lr1 * fr
         rate[n] = max(math.exp(v) - RATE_EPS, 0.0)
+
+
+@njit(cache=True)
+def draw_features(mu, res, a0, a1, a2, a3, q, sidx, u, log_mask, out):
+    """Draw one feature vector per query row from the table's feature bank.
+
+    Parameters
+    ----------
+    mu : ndarray (n0, n1, n2, n3, S, F)
+        Each bank structure's mean feature vector at every node, transformed space
+        (:mod:`envs._nodes`).
+    res : ndarray (n0, n1, n2, n3, R, F)
+        Residual vectors (whole full-pipeline windows) at every node, transformed space.
+    a0..a3 : ndarray
+        Axes (speed, load, log clearance, viscosity).
+    q : ndarray (N, >= 4)
+        Queries: speed, load, log clearance, viscosity.
+    sidx : ndarray (N,) of int64
+        Each row's structure index into the bank.
+    u : ndarray (N, 2)
+        Uniforms in [0, 1): ``u[:, 0]`` picks the corner of the query's cell whose
+        residual is used, with probability equal to its multilinear weight (so the
+        residual distribution is the weight-mixture of the corners'); ``u[:, 1]`` picks
+        the residual vector there, uniformly among R.
+    log_mask : ndarray (F,) of bool
+        Features stored as logs (mapped back by exp).
+    out : ndarray (N, F)
+        Receives the features: the structure mean interpolated multilinearly plus the
+        picked residual, mapped back to feature units.
+    """
+    nf = mu.shape[5]
+    nr = res.shape[4]
+    for n in range(q.shape[0]):
+        i0, f0 = _locate(a0, q[n, 0])
+        i1, f1 = _locate(a1, q[n, 1])
+        i2, f2 = _locate(a2, q[n, 2])
+        i3, f3 = _locate(a3, q[n, 3])
+        s = sidx[n]
+        for k in range(nf):
+            out[n, k] = 0.0
+        pick = -1
+        cum = 0.0
+        last = 0
+        for c in range(16):
+            b0 = c & 1
+            b1 = (c >> 1) & 1
+            b2 = (c >> 2) & 1
+            b3 = (c >> 3) & 1
+            w = (f0 if b0 else 1.0 - f0) * (f1 if b1 else 1.0 - f1)
+            w *= (f2 if b2 else 1.0 - f2) * (f3 if b3 else 1.0 - f3)
+            if w == 0.0:
+                continue
+            last = c
+            cum += w
+            if pick < 0 and u[n, 0] < cum:
+                pick = c
+            for k in range(nf):
+                out[n, k] += w * mu[i0 + b0, i1 + b1, i2 + b2, i3 + b3, s, k]
+        if pick < 0:  # rounding: the weights summed to just under u
+            pick = last
+        r = min(int(u[n, 1] * nr), nr - 1)
+        row = res[i0 + (pick & 1), i1 + ((pick >> 1) & 1), i2 + ((pick >> 2) & 1),
+                  i3 + ((pick >> 3) & 1), r]  # fmt: skip
+        for k in range(nf):
+            v = out[n, k] + row[k]
+            out[n, k] = math.exp(v) if log_mask[k] else v

@@ -166,6 +166,7 @@ class BearingWearEnv(gym.Env):
         self._area = 2 * math.pi * self._R * self._L
         self._q = np.empty((1, 5))
         self._mult = np.empty(1)
+        self._sidx = np.zeros(1, dtype=np.int64)
         self._table = None
         self._batch = None
         self._done = False
@@ -244,7 +245,7 @@ class BearingWearEnv(gym.Env):
         qq[0, 3] = self.unit.viscosity
         qq[0, 4] = np.log(self.unit.roughness)
         self._mult[0] = self.unit.wear_multiplier
-        q = surrogate_response(table, qq, self._mult, [self.np_random])
+        q = surrogate_response(table, qq, self._mult, [self.np_random], self._sidx)
         r = Response(
             wear_rate=float(q["wear_rate"][0]),
             hmin=float(q["hmin"][0]),
@@ -378,6 +379,7 @@ class BearingWearEnv(gym.Env):
             self._structure = Structure.sample(np.random.default_rng(self.unit.structure_seed))
         batch = self._get_batch()
         batch.set_unit(0, self.unit, hours, stochastic)
+        self._sidx[0] = self._structure_index()
         self._state_end = None
         self._failure = None
         self._done = False
@@ -404,6 +406,14 @@ class BearingWearEnv(gym.Env):
         if self.record_signal:
             info["signal"] = r.signal
         return self._obs(r, speed, load), info
+
+    def _structure_index(self):
+        """The unit's structure in the surrogate's feature bank (0: the nominal unit)."""
+        if self.structure_mode == "nominal":
+            return 0
+        from .surrogate import structure_index
+
+        return structure_index(self.unit.structure_seed, self.table.n_structures)
 
     def _anchors(self, r: Response, speed, load):
         """Full fidelity: the simulator's rate and h_min over the table's at c now."""

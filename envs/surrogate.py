@@ -1,53 +1,87 @@
-"""Surrogate fidelity: a response table built once by the full simulator, cached on disk.
+"""Surrogate fidelity: a response table built once by the full simulator.
 
 The table spans speed x load x clearance x viscosity. At every node the full simulator
-(coupled dynamics, mixed-lubrication wear, vibration synthesis) is run once; stored are
+(coupled dynamics, mixed-lubrication wear, vibration synthesis) is run once
+(:func:`envs._nodes.node_job`); stored are
 
 * the cycle-mean wear rate for each roughness of a small roughness axis (the wear law is
   re-evaluated on the same simulated cycle for each sigma; the asperity share of the load
   in the dynamics is taken at the table's nominal roughness), interpolated in log space;
 * the minimum film thickness, its shell angle and eccentricity;
-* the mean and standard deviation of every envelope feature over ``n_seeds`` vibration
-  windows of the nominal structure in the nominal band (the surrogate draws the features
-  as ``mean + std * N(0, 1)``, the run-to-run noise; surrogate units share the nominal
-  structure, whereas the full fidelity samples one per unit);
-* the mean cycle-averaged squared-envelope profile, and one cycle of bearing force and
-  crank speed for the ``signal`` observation (nearest node).
+* a **feature bank**: full-pipeline feature vectors of ``1 + n_structures`` structures
+  (the nominal unit, then sampled units each in its own kurtogram band) x ``n_windows``
+  windows, as each structure's mean and every window's residual in a transformed space
+  (log of the positive features), see :mod:`envs._nodes`. A surrogate unit carries a
+  structure index drawn at reset from its ``structure_seed``
+  (:func:`structure_index`); each step draws one whole residual vector, so the
+  correlations, skew and unit-to-unit spread are those of the full pipeline;
+* the bank's mean and standard deviation in feature units (``feat_mean``, ``feat_std``)
+  and the nominal structure's mean cycle-averaged squared-envelope profile (rendering).
+
+The ``signal`` observation re-simulates the nearest node's cycle on demand (cached); the
+table does not store cycles (that kept the old table at 114 MB).
 
 Interpolation, batched over environments (the vector env calls the same compiled
-function as the single env, so the two agree bit for bit): multilinear for the responses;
-for the wear rate, 4-point Lagrange cubics in log speed, load, log clearance and
-viscosity, linear in log roughness, on ``log(rate + RATE_EPS)`` (``envs._interp``; the
-offset keeps nodes below the asperity cut-off, whose rate is exactly zero, from pulling
-their neighbours down). Against the full simulator at 320 random off-node points, the
-default grid's wear rate is within 5 % of it (or of the failure-rate floor, 0.9 mm^3/h,
-below it) everywhere, at most 3.3 %, median ratio 0.997-1.000; multilinear in log rate was
-0.94-1.11 with a 5 % low bias (``tests/envs/test_surrogate_accuracy.py``). The default
-grid (9 x 7 x 17 x 4 nodes, x 9 roughness) takes about 5 minutes to build on two cores.
-The cache file lives in the user cache directory (``BIGEND_CACHE_DIR`` overrides it), is
-keyed by the grid, the physics settings, the base parameters, the package version and the
-simulator's code (:func:`simulator.io.code_digest`), and is written atomically.
+functions as the single env, so the two agree bit for bit): multilinear for the responses
+and the bank's structure means (in the transformed space); for the wear rate, 4-point
+Lagrange cubics in log speed, load, log clearance and viscosity, linear in log roughness,
+on ``log(rate + RATE_EPS)`` (``envs._interp``). Against the full simulator at 320 random
+off-node points, the default grid's wear rate is within 5 % of it (or of the failure-rate
+floor below it) everywhere, at most 3.3 %, median ratio 0.997-1.000
+(``tests/envs/test_surrogate_accuracy.py``).
+
+Storage and build. The default table ships with the package (``envs/data/``, float32
+bank means, float16 residuals, compressed) and is used when its stored key equals the key
+computed here; otherwise (a custom grid, changed physics code) the table is built into the
+cache directory (``BIGEND_CACHE_DIR`` overrides the user cache) by
+``bigend surrogate build``, or on first use, with a progress bar. The build is resumable:
+nodes are computed in chunks of :data:`CHUNK_NODES`, each written atomically to
+``surrogate-<key>.parts/`` as it finishes; an interrupted build continues from the chunks
+on disk. Node results do not depend on the chunking or the number of workers (every seed
+is fixed per structure and window). The key (:meth:`ResponseTable.cache_key`) hashes what
+the contents depend on: the grid, the vibration window (``n_cycles``, ``fs``), the base
+parameters, the feature names, :data:`TABLE_FORMAT` and :func:`physics_digest` (the
+simulator's physics subpackages and :mod:`envs._nodes`), nothing else.
 """
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import json
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from simulator.vibration.features import FEATURE_NAMES
 
-__all__ = ["SurrogateGrid", "ResponseTable", "GRIDS", "cache_dir"]
+__all__ = [
+    "SurrogateGrid",
+    "ResponseTable",
+    "GRIDS",
+    "TABLE_FORMAT",
+    "CHUNK_NODES",
+    "cache_dir",
+    "shipped_table_path",
+    "structure_index",
+    "physics_digest",
+    "nominal_band",
+]
+
+#: Version of what is stored per node; part of the key.
+TABLE_FORMAT = 2
+#: Nodes per chunk file of a build (the unit of resumption).
+CHUNK_NODES = 24
 
 
 @dataclass(frozen=True)
 class SurrogateGrid:
-    """Axes of the response table (SI units: rpm, N m, m, Pa s, m)."""
+    """Axes of the response table (SI units: rpm, N m, m, Pa s, m) and the feature bank's
+    size: ``n_structures`` sampled structures (plus the nominal one) x ``n_windows``."""
 
     speed_rpm: tuple = (1500.0, 1625.0, 1750.0, 1875.0, 2000.0, 2125.0, 2250.0, 2625.0, 3000.0)
     load_nm: tuple = (50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0)
@@ -56,11 +90,16 @@ class SurrogateGrid:
     # the roughness axis costs no simulation (the wear law is re-evaluated on each node's
     # cycle), so it is dense
     roughness: tuple = tuple(float(v) for v in np.geomspace(0.24e-6, 0.46e-6, 9))
-    n_seeds: int = 6
+    n_structures: int = 6
+    n_windows: int = 4
 
     @property
     def shape(self):
         return (len(self.speed_rpm), len(self.load_nm), len(self.clearance), len(self.viscosity))
+
+    @property
+    def n_nodes(self) -> int:
+        return int(np.prod(self.shape))
 
     def nodes(self):
         for i, s in enumerate(self.speed_rpm):
@@ -79,7 +118,8 @@ GRIDS = {
         clearance=(85e-6, 170e-6, 300e-6, 470e-6),
         viscosity=(0.008, 0.015),
         roughness=(0.25e-6, 0.35e-6, 0.45e-6),
-        n_seeds=4,
+        n_structures=4,
+        n_windows=4,
     ),
 }
 
@@ -95,82 +135,70 @@ def cache_dir() -> str:
     return d
 
 
-def _code_digest() -> str:
-    """SHA-256 over the simulator package's sources and this module (cached)."""
-    from simulator.io import code_digest
-
-    return code_digest(__file__)
-
-
-def _node_job(args):
-    """Full-simulator response at one node (runs in a worker process)."""
-    (speed, load, clearance, viscosity), grid_rough, n_seeds, physics_d, node_seed = args
-    from simulator.bearing.wear import mixed_wear_rate
-    from simulator.dynamics.cycle import simulate
-    from simulator.params import OperatingPoint, default_preset
-    from simulator.vibration.monitoring import observe
-    from simulator.vibration.structure import Structure
-
-    from .backend import se_profile
-
-    # only the vibration window's settings matter here (v0's and v1's physics both have them)
-    n_cycles, fs = int(physics_d["n_cycles"]), float(physics_d["fs"])
-    base = default_preset()
-    rough_nom = grid_rough[len(grid_rough) // 2]
-    params = base.with_(
-        bearing__clearance=clearance,
-        bearing__viscosity=viscosity,
-        surface__roughness=rough_nom,
-        solver__rtol=1e-5,
-    )
-    res = simulate(OperatingPoint(speed, load), params)
-    rates = []
-    for sig in grid_rough:
-        r2 = params.with_(surface__roughness=sig)
-        rates.append(mixed_wear_rate(_with_params(res, r2)))
-    band = nominal_band()
-    feats = np.empty((n_seeds, len(FEATURE_NAMES)))
-    profs = []
-    st = Structure.nominal()
-    for s in range(n_seeds):
-        rng = np.random.default_rng([node_seed, s])
-        f, prof = observe(res, st, rng, band=band, n_cycles=n_cycles, fs=fs, return_profile=True)
-        feats[s] = [f[k] for k in FEATURE_NAMES]
-        profs.append(se_profile(prof))
-    i = int(np.argmin(res.hmin))
-    return {
-        "log_rate": np.log(np.maximum(np.array(rates), 1e-40)),
-        "hmin": min(float(res.hmin.min()), res.h_min_fine),
-        "hmin_shell_deg": float(res.hmin_shell_deg[i]),
-        "eccentricity": float(res.eccentricity[i]),
-        "feat_mean": feats.mean(axis=0),
-        "feat_std": feats.std(axis=0),
-        "se_profile": np.mean(profs, axis=0),
-        "fx": res.fx.astype(np.float32),
-        "fy": res.fy.astype(np.float32),
-        "crank_speed": res.crank_speed.astype(np.float32),
-        "time_s": res.time_s,
-        "brake_torque": float(res.mean_brake_torque),
-        "mean_speed_rpm": float(res.mean_speed_rpm),
-    }
+def shipped_table_path(grid_name: str = "default") -> str:
+    """Path of the table shipped as package data for a named grid (may not exist)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.path.join(here, "data", f"surrogate-{grid_name}.npz")
 
 
-def _with_params(res, params):
-    from dataclasses import replace
+#: The simulator files a table's contents depend on: its physics subpackages and the
+#: parameters (not the CLI, plotting, studies, reports or argument checks).
+_PHYSICS_DIRS = ("engine", "bearing", "dynamics", "vibration")
+_PHYSICS_FILES = ("params.py",)
+_NOT_PHYSICS = ("report.py",)
 
-    return replace(res, params=params)
+
+@lru_cache(maxsize=1)
+def physics_digest() -> str:
+    """SHA-256 over the simulator's physics sources and data (``engine``, ``bearing``,
+    ``dynamics``, ``vibration`` less its report, ``params.py``; each under its path
+    relative to the package) and :mod:`envs._nodes` (cached per process)."""
+    import simulator
+
+    from . import _nodes
+
+    root = os.path.dirname(os.path.abspath(simulator.__file__))
+    files = [os.path.join(root, f) for f in _PHYSICS_FILES]
+    for d in _PHYSICS_DIRS:
+        for f in glob.glob(os.path.join(root, d, "*")):
+            if f.endswith((".py", ".npz")) and os.path.basename(f) not in _NOT_PHYSICS:
+                files.append(f)
+    h = hashlib.sha256()
+    for f in sorted(files, key=lambda p: os.path.relpath(p, root)):
+        with open(f, "rb") as fh:
+            h.update(os.path.relpath(f, root).replace(os.sep, "/").encode() + fh.read())
+    with open(_nodes.__file__, "rb") as fh:
+        h.update(b"envs/_nodes.py" + fh.read())
+    return h.hexdigest()
 
 
-_BAND_CACHE = {}
+def structure_index(structure_seed: int, n_structures: int) -> int:
+    """A unit's structure in the bank (1..n_structures; 0 is the nominal unit), drawn from
+    its ``structure_seed`` as the full fidelity draws its transfer function from it."""
+    return 1 + int(np.random.default_rng([int(structure_seed), 7]).integers(n_structures))
 
 
 def nominal_band():
-    """Demodulation band of the nominal structure, fixed from a healthy baseline."""
-    if "band" not in _BAND_CACHE:
-        from simulator.vibration.monitoring import NOMINAL_BAND_HZ
+    """Demodulation band of the nominal structure [Hz]
+    (:data:`simulator.vibration.monitoring.NOMINAL_BAND_HZ`)."""
+    from simulator.vibration.monitoring import NOMINAL_BAND_HZ
 
-        _BAND_CACHE["band"] = tuple(float(v) for v in NOMINAL_BAND_HZ)
-    return _BAND_CACHE["band"]
+    return tuple(float(v) for v in NOMINAL_BAND_HZ)
+
+
+def _chunk_job(args):
+    """Nodes ``[lo, hi)`` of a build (worker process); returns their results stacked."""
+    lo, hi, vals, rest = args
+    from ._nodes import node_job
+
+    outs = [node_job((v, *rest)) for v in vals]
+    return lo, hi, {k: np.stack([o[k] for o in outs]) for k in outs[0]}
+
+
+def _write_npz_atomic(path, **arrays):
+    tmp = f"{path}.tmp{os.getpid()}.npz"
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
 
 
 class ResponseTable:
@@ -187,21 +215,25 @@ class ResponseTable:
         ]
         self.rough_axis = np.log(np.asarray(grid.roughness))
         self.d = data
+        self.n_structures = int(grid.n_structures)
+        self.feat_mu = np.ascontiguousarray(data["feat_mu"], dtype=np.float64)
+        self.feat_res = np.ascontiguousarray(data["feat_res"], dtype=np.float64)
 
     # --- building and caching -------------------------------------------------------
     @staticmethod
     def cache_key(grid: SurrogateGrid, physics) -> str:
-        from simulator import __version__
+        """Key of a table: grid, vibration window, base parameters, feature names, format
+        and :func:`physics_digest` (16 hex digits)."""
         from simulator.params import default_preset
 
         blob = json.dumps(
             {
                 "grid": asdict(grid),
-                "physics": asdict(physics),
-                "version": __version__,
+                "window": {"n_cycles": int(physics.n_cycles), "fs": float(physics.fs)},
                 "base": default_preset().to_dict(),
                 "features": list(FEATURE_NAMES),
-                "code": _code_digest(),
+                "format": TABLE_FORMAT,
+                "physics": physics_digest(),
             },
             sort_keys=True,
             default=str,
@@ -212,53 +244,103 @@ class ResponseTable:
     def load_or_build(
         cls, grid: SurrogateGrid, physics, *, workers=None, progress=True, path=None
     ) -> ResponseTable:
-        """Load the cached table for (grid, physics), building it first if missing."""
+        """The table for (grid, physics): from ``path`` or the cache if there, else the
+        shipped table if its key matches, else built (resumably) into the cache."""
         key = cls.cache_key(grid, physics)
         path = path or os.path.join(cache_dir(), f"surrogate-{key}.npz")
-        if os.path.exists(path):
-            with np.load(path) as z:
-                data = {k: z[k] for k in z.files}
-            return cls(grid, data, key)
-        data = cls._build(grid, physics, workers=workers, progress=progress)
-        tmp = f"{path}.tmp{os.getpid()}.npz"
-        np.savez_compressed(tmp, **data)
-        os.replace(tmp, path)
+        for p in (path, *cls._shipped_candidates(grid)):
+            data = cls._read(p, key)
+            if data is not None:
+                return cls(grid, data, key)
+        data = cls.build(grid, physics, workers=workers, progress=progress, key=key)
+        _write_npz_atomic(path, key=np.array(key), **data)
         return cls(grid, data, key)
 
     @staticmethod
-    def _build(grid: SurrogateGrid, physics, workers=None, progress=True) -> dict:
-        nodes = list(grid.nodes())
-        pd = asdict(physics)
-        jobs = [
-            (val, grid.roughness, grid.n_seeds, pd, 1000 + n) for n, (_, val) in enumerate(nodes)
-        ]
-        workers = workers or os.cpu_count() or 1
+    def _shipped_candidates(grid):
+        return [shipped_table_path(n) for n, g in GRIDS.items() if g == grid]
+
+    @staticmethod
+    def _read(path, key):
+        """The arrays of the table file at ``path`` if it exists and holds ``key``."""
+        if not os.path.exists(path):
+            return None
+        with np.load(path) as z:
+            if "key" not in z.files or str(z["key"]) != key:
+                return None
+            return {k: z[k] for k in z.files if k != "key"}
+
+    @staticmethod
+    def build(grid: SurrogateGrid, physics, *, workers=None, progress=True, key=None) -> dict:
+        """Compute every node (resuming from the chunks already on disk) and return the
+        stacked arrays, shaped ``grid.shape + per-node shape``; the chunk folder is removed
+        once the table is assembled by the caller."""
+        from ._nodes import bank_bands, bank_structures
+
+        key = key or ResponseTable.cache_key(grid, physics)
+        parts = os.path.join(cache_dir(), f"surrogate-{key}.parts")
+        os.makedirs(parts, exist_ok=True)
+        vals = [v for _, v in grid.nodes()]
+        n = len(vals)
+        bands_file = os.path.join(parts, "bands.json")
+        if os.path.exists(bands_file):
+            with open(bands_file) as fh:
+                bands = [tuple(b) for b in json.load(fh)]
+        else:
+            bands = bank_bands(bank_structures(grid.n_structures))
+            from simulator.io import write_json
+
+            write_json(bands_file, [list(b) for b in bands])
+        rest = (
+            tuple(grid.roughness), int(grid.n_structures), int(grid.n_windows), tuple(bands),
+            int(physics.n_cycles), float(physics.fs),
+        )  # fmt: skip
+        chunks = [(lo, min(lo + CHUNK_NODES, n)) for lo in range(0, n, CHUNK_NODES)]
+
+        def chunk_path(lo, hi):
+            return os.path.join(parts, f"nodes-{lo:06d}-{hi:06d}.npz")
+
+        todo = [(lo, hi) for lo, hi in chunks if not os.path.exists(chunk_path(lo, hi))]
         bar = None
         if progress:
             from tqdm import tqdm
 
             bar = tqdm(
-                total=len(jobs), desc="building surrogate table", unit="node", dynamic_ncols=True
-            )
-        outs = [None] * len(jobs)
-        if workers == 1:
-            for n, j in enumerate(jobs):
-                outs[n] = _node_job(j)
-                if bar:
-                    bar.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as ex:
-                for n, o in enumerate(ex.map(_node_job, jobs, chunksize=2)):
-                    outs[n] = o
-                    if bar:
-                        bar.update(1)
-        if bar:
-            bar.close()
-        shp = grid.shape
+                total=n, initial=n - sum(hi - lo for lo, hi in todo), unit="node",
+                desc=f"building surrogate table {key}", dynamic_ncols=True,
+            )  # fmt: skip
+        jobs = [(lo, hi, vals[lo:hi], rest) for lo, hi in todo]
+        workers = max(1, int(workers or os.cpu_count() or 1))
+
+        def save(res):
+            lo, hi, arrays = res
+            _write_npz_atomic(chunk_path(lo, hi), **arrays)
+            if bar:
+                bar.update(hi - lo)
+
+        try:
+            if workers == 1 or len(jobs) <= 1:
+                for j in jobs:
+                    save(_chunk_job(j))
+            else:
+                with ProcessPoolExecutor(max_workers=workers) as ex:
+                    for res in ex.map(_chunk_job, jobs):
+                        save(res)
+        finally:
+            if bar:
+                bar.close()
+        pieces = []
+        for lo, hi in chunks:
+            with np.load(chunk_path(lo, hi)) as z:
+                pieces.append({k: z[k] for k in z.files})
         data = {}
-        for key in outs[0]:
-            arr = np.asarray([o[key] for o in outs])
-            data[key] = arr.reshape(shp + arr.shape[1:])
+        for k in pieces[0]:
+            arr = np.concatenate([p[k] for p in pieces])
+            data[k] = arr.reshape(grid.shape + arr.shape[1:])
+        data["bands_hz"] = np.asarray(bands, dtype=np.float64)
+        import shutil
+
+        shutil.rmtree(parts, ignore_errors=True)
         return data
 
     # --- v1 degradation ---------------------------------------------------------------
@@ -295,51 +377,52 @@ class ResponseTable:
                 )
 
     # --- interpolation --------------------------------------------------------------
-    def _pack(self):
-        """Pack the interpolated quantities into one (n0, n1, n2, n3, K) array."""
-        d = self.d
-        nf = d["feat_mean"].shape[-1]
-        npf = d["se_profile"].shape[-1]
-        nr = d["log_rate"].shape[-1]
+    def _pack_arrays(self, names):
+        """Soft log rates, then the named per-node quantities, as one (n0..n3, K) array,
+        and each quantity's column slice in the kernel's output."""
         from ._interp import soft_log_rate
 
-        cols = [
-            soft_log_rate(d["log_rate"]),
-            d["hmin"][..., None],
-            d["hmin_shell_deg"][..., None],
-            d["eccentricity"][..., None],
-            d["feat_mean"],
-            d["feat_std"],
-            d["se_profile"],
-        ]
-        self._packed = np.ascontiguousarray(np.concatenate(cols, axis=-1), dtype=np.float64)
-        self._n_rough = nr
-        o = 0
-        self._slices = {}
-        for name, w in (
-            ("hmin", 1),
-            ("hmin_shell_deg", 1),
-            ("eccentricity", 1),
-            ("feat_mean", nf),
-            ("feat_std", nf),
-            ("se_profile", npf),
-        ):
-            self._slices[name] = slice(o, o + w)
-            o += w
-        self._n_out = o
+        d = self.d
+        cols = [soft_log_rate(d["log_rate"])]
+        slices, o = {}, 0
+        for name in names:
+            v = d[name] if d[name].ndim == 5 else d[name][..., None]
+            cols.append(v)
+            slices[name] = slice(o, o + v.shape[-1])
+            o += v.shape[-1]
+        packed = np.ascontiguousarray(np.concatenate(cols, axis=-1), dtype=np.float64)
+        return packed, slices, o
+
+    def _pack(self):
+        """Pack the step's interpolated quantities (rates, film, profile) for the kernel;
+        the features come from the bank (:func:`envs._interp.draw_features`)."""
+        self._packed, self._slices, self._n_out = self._pack_arrays(
+            ("hmin", "hmin_shell_deg", "eccentricity", "se_profile")
+        )
+        self._n_rough = self.d["log_rate"].shape[-1]
         self._ax = [np.ascontiguousarray(a, dtype=np.float64) for a in self.axes]
         self._rax = np.ascontiguousarray(self.rough_axis, dtype=np.float64)
 
-    def query_packed(self, q):
-        """Kernel call on query rows q (N, 5) = speed, load, log c, viscosity, log sigma."""
+    def query_packed(self, q, *, full=False):
+        """Kernel call on query rows q (N, 5) = speed, load, log c, viscosity, log sigma;
+        ``full`` adds the bank's ``feat_mean`` and ``feat_std`` (for :meth:`query`)."""
         from ._interp import interp_table
 
         if not hasattr(self, "_packed"):
             self._pack()
+        if full:
+            if not hasattr(self, "_packed_full"):
+                self._packed_full = self._pack_arrays(
+                    ("hmin", "hmin_shell_deg", "eccentricity", "feat_mean", "feat_std",
+                     "se_profile")
+                )  # fmt: skip
+            packed, _, n_out = self._packed_full
+        else:
+            packed, n_out = self._packed, self._n_out
         n = q.shape[0]
-        out = np.empty((n, self._n_out))
+        out = np.empty((n, n_out))
         rate = np.empty(n)
-        interp_table(self._packed, *self._ax, self._rax, q, self._n_rough, out, rate)
+        interp_table(packed, *self._ax, self._rax, q, self._n_rough, out, rate)
         return out, rate
 
     def query(self, speed, load, clearance, viscosity, roughness):
@@ -349,8 +432,9 @@ class ResponseTable:
         -------
         dict
             ``wear_rate`` [m^3/s] (K = 7e-3; multiply by the unit's multiplier), ``hmin``
-            [m], ``hmin_shell_deg``, ``eccentricity``, ``feat_mean``, ``feat_std`` (N, F),
-            ``se_profile`` (N, P).
+            [m], ``hmin_shell_deg``, ``eccentricity``, ``feat_mean``, ``feat_std`` (N, F)
+            (mean and standard deviation of the feature bank, all structures and windows,
+            in feature units), ``se_profile`` (N, P).
         """
         q = np.stack(
             [
@@ -362,40 +446,34 @@ class ResponseTable:
             ],
             axis=-1,
         ).reshape(-1, 5)
-        out, rate = self.query_packed(np.ascontiguousarray(q))
+        out, rate = self.query_packed(np.ascontiguousarray(q), full=True)
         res = {"wear_rate": rate}
-        for name, sl in self._slices.items():
+        for name, sl in self._packed_full[1].items():
             v = out[:, sl]
             res[name] = v[:, 0] if sl.stop - sl.start == 1 else v
         return res
 
-    def nearest_cycle(self, speed, load, clearance, viscosity):
-        """A CycleResult-like record of the nearest node's simulated cycle (``signal``).
-
-        It carries what :func:`simulator.vibration.monitoring.vibration_inputs` reads: the bearing
-        force, crank speed and time over the cycle, the calibrated pressure and params.
-        """
-        from types import SimpleNamespace
-
-        from simulator.engine.combustion import calibrate_pressure
-        from simulator.params import OperatingPoint, default_preset
-
+    def nearest_node(self, speed, load, clearance, viscosity):
+        """Index of the node nearest (speed, load, log clearance, viscosity)."""
         q = [speed, load, math.log(clearance), viscosity]
-        ii = tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(self.axes, q, strict=True))
-        op = OperatingPoint(self.grid.speed_rpm[ii[0]], self.grid.load_nm[ii[1]])
-        p = default_preset(
-            bearing__clearance=self.grid.clearance[ii[2]],
-            bearing__viscosity=self.grid.viscosity[ii[3]],
-        )
-        fx = np.asarray(self.d["fx"][ii], float)
-        n = fx.size - 1
-        return SimpleNamespace(
-            crank_deg=np.arange(n + 1) * (720.0 / n),
-            time_s=np.asarray(self.d["time_s"][ii]),
-            fx=fx,
-            fy=np.asarray(self.d["fy"][ii], float),
-            crank_speed=np.asarray(self.d["crank_speed"][ii], float),
-            op=op,
-            params=p,
-            pressure=calibrate_pressure(op, p.engine, p.combustion, p.friction),
-        )
+        return tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(self.axes, q, strict=True))
+
+    def nearest_cycle(self, speed, load, clearance, viscosity):
+        """The nearest node's simulated cycle (for ``signal``), re-simulated as the build
+        simulated it (deterministic) and cached per node."""
+        return _node_cycle(self.grid, self.nearest_node(speed, load, clearance, viscosity))
+
+
+@lru_cache(maxsize=64)
+def _node_cycle(grid: SurrogateGrid, ii: tuple):
+    from simulator.dynamics.cycle import simulate
+    from simulator.params import OperatingPoint, default_preset
+
+    rough = grid.roughness[len(grid.roughness) // 2]
+    p = default_preset().with_(
+        bearing__clearance=grid.clearance[ii[2]],
+        bearing__viscosity=grid.viscosity[ii[3]],
+        surface__roughness=rough,
+        solver__rtol=1e-5,
+    )
+    return simulate(OperatingPoint(grid.speed_rpm[ii[0]], grid.load_nm[ii[1]]), p)

@@ -22,6 +22,7 @@ from gymnasium.vector.utils import batch_space
 from .backend import EnvPhysics, reset_hours_stochastic, sample_unit
 from .batch import FAILURE_NAMES, N_UNIFORMS, UnitBatch
 from .response import surrogate_response
+from .surrogate import structure_index
 
 __all__ = ["BearingWearVectorEnv", "surrogate_response"]
 
@@ -53,6 +54,13 @@ class BearingWearVectorEnv(VectorEnv):
             raise ValueError(
                 "the vector env is the batched surrogate: fidelity must be 'surrogate'"
             )
+        if obs_mode == "signal":
+            raise ValueError(
+                "obs_mode='signal' is not supported by the vector env: a raw window is one "
+                "vibration synthesis per sub-env and step (about 12 ms, the full pipeline), "
+                "which batching cannot share; use gymnasium.vector.SyncVectorEnv or "
+                "AsyncVectorEnv over BearingWearEnv(obs_mode='signal')"
+            )
         if obs_mode not in ("features", "state"):
             raise ValueError(
                 f"obs_mode={obs_mode!r}: the vector env supports 'features' and 'state'"
@@ -83,6 +91,7 @@ class BearingWearVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps={max_episode_steps} must be >= 1")
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._sidx = np.zeros(self.num_envs, dtype=np.int64)
         self._batch = None
         self._closed_vec = False
 
@@ -119,6 +128,11 @@ class BearingWearVectorEnv(VectorEnv):
             u = sample_unit(self._rngs[i], opts or None)
             b.set_unit(i, u, hours, stochastic)
             self._elapsed[i] = 0
+            self._sidx[i] = (
+                0
+                if self._template.structure_mode == "nominal"
+                else structure_index(u.structure_seed, self.table.n_structures)
+            )
 
     def _respond(self, idx, speed, load):
         b = self._batch
@@ -130,7 +144,9 @@ class BearingWearVectorEnv(VectorEnv):
         q[:, 4] = b.logsig[idx]
         if not hasattr(self.table, "_packed"):
             self.table._pack()
-        return surrogate_response(self.table, q, b.mult[idx], [self._rngs[i] for i in idx])
+        return surrogate_response(
+            self.table, q, b.mult[idx], [self._rngs[i] for i in idx], self._sidx[idx]
+        )
 
     def _obs(self, idx, q, speed, load, rate_now):
         if self.obs_mode == "features":
