@@ -244,13 +244,18 @@ class ResponseTable:
     def load_or_build(
         cls, grid: SurrogateGrid, physics, *, workers=None, progress=True, path=None
     ) -> ResponseTable:
-        """The table for (grid, physics): from ``path`` or the cache if there, else the
-        shipped table if its key matches, else built (resumably) into the cache."""
+        """The table for (grid, physics): from ``path``, the cache or the shipped table,
+        whichever holds its key (an explicit ``path`` then receives a copy), else built
+        (resumably, chunks in the cache) and written to ``path`` (default: the cache)."""
         key = cls.cache_key(grid, physics)
-        path = path or os.path.join(cache_dir(), f"surrogate-{key}.npz")
-        for p in (path, *cls._shipped_candidates(grid)):
+        cached = os.path.join(cache_dir(), f"surrogate-{key}.npz")
+        path = path or cached
+        for p in dict.fromkeys((path, cached, *cls._shipped_candidates(grid))):
             data = cls._read(p, key)
             if data is not None:
+                if p != path:
+                    if path != cached:  # an explicit path gets its copy
+                        _write_npz_atomic(path, key=np.array(key), **data)
                 return cls(grid, data, key)
         data = cls.build(grid, physics, workers=workers, progress=progress, key=key)
         _write_npz_atomic(path, key=np.array(key), **data)

@@ -1,0 +1,163 @@
+"""Surrogate against full fidelity at random off-node states (shared by the fidelity tests
+and ``experiments/surrogate_fidelity.py``).
+
+At each state (speed, load, clearance, viscosity, roughness, unit) the full fidelity is
+what ``BearingWearEnv(fidelity="full")`` computes there: the coupled cycle at the unit's
+parameters (:func:`envs.backend.unit_params_to_sim`, rtol 3e-4, cold start), the unit's
+structure and kurtogram band from its ``structure_seed``, and ``n_windows`` vibration
+windows of the full pipeline; the surrogate draws ``n_windows`` feature vectors there
+(:func:`envs.response.surrogate_response`, the unit's structure index).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from envs._nodes import LOG_FEATURES
+from envs.backend import EnvPhysics, UnitParams, unit_params_to_sim
+from envs.response import surrogate_response
+from envs.surrogate import structure_index
+from simulator.vibration.features import FEATURE_NAMES
+
+#: Drawn features (not the set-points), in the classifier's space (log of the positive).
+DRAWN = np.array([n not in ("speed_rpm", "load_nm") for n in FEATURE_NAMES])
+
+
+def random_states(n, seed):
+    """``n`` states uniform over the env's box (log-uniform clearance 100-450 um)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        out.append(
+            {
+                "speed": rng.uniform(1500, 3000),
+                "load": rng.uniform(50, 110),
+                "clearance": math.exp(rng.uniform(math.log(100e-6), math.log(450e-6))),
+                "viscosity": rng.uniform(0.008, 0.015),
+                "roughness": rng.uniform(0.25e-6, 0.45e-6),
+                "structure_seed": int(rng.integers(2**62)),
+            }
+        )
+    return out
+
+
+def full_sample(st, n_windows, seed, physics=None):
+    """(features (n_windows, F), h_min [m]) of the full fidelity at state ``st``."""
+    from simulator.dynamics.cycle import simulate
+    from simulator.params import OperatingPoint
+    from simulator.vibration.monitoring import observe, select_band
+    from simulator.vibration.structure import Structure
+
+    ph = physics or EnvPhysics()
+    # a new unit (100 um) worn to the state's clearance
+    unit = UnitParams(100e-6, st["viscosity"], st["roughness"], 1.0, st["structure_seed"])
+    p = unit_params_to_sim(unit, st["clearance"])
+    res = simulate(OperatingPoint(st["speed"], st["load"]), p)
+    structure = Structure.sample(np.random.default_rng(unit.structure_seed))
+    band = select_band(structure, np.random.default_rng(unit.structure_seed)).band_hz
+    rng = np.random.default_rng(seed)
+    feats = np.array(
+        [
+            [f[k] for k in FEATURE_NAMES]
+            for f in (
+                observe(res, structure, rng, band=band, n_cycles=ph.n_cycles, fs=ph.fs)
+                for _ in range(n_windows)
+            )
+        ]
+    )
+    return feats, min(float(res.hmin.min()), res.h_min_fine)
+
+
+def surrogate_sample(table, st, n_windows, seed):
+    """(features (n_windows, F), h_min [m]) of the surrogate at state ``st``."""
+    q = np.tile(
+        [st["speed"], st["load"], math.log(st["clearance"]), st["viscosity"],
+         math.log(st["roughness"])],
+        (n_windows, 1),
+    )  # fmt: skip
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n_windows)]
+    sidx = np.full(n_windows, structure_index(st["structure_seed"], table.n_structures))
+    r = surrogate_response(table, q, np.ones(n_windows), rngs, sidx)
+    return r["features"], float(r["hmin"][0])
+
+
+def gaussian_sample(table, st, n_windows, seed):
+    """The issue's old model, for a baseline: each feature ``mean + std * N(0, 1)``
+    independently, from the bank's per-feature mean and std, clipped at 0 (the env's
+    observation bounds) for the positive features."""
+    q = table.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
+                    [st["roughness"]])  # fmt: skip
+    z = np.random.default_rng(seed).standard_normal((n_windows, len(FEATURE_NAMES)))
+    f = q["feat_mean"][0] + q["feat_std"][0] * z
+    f[:, LOG_FEATURES] = np.maximum(f[:, LOG_FEATURES], 1e-12)
+    return f
+
+
+def to_space(f):
+    """Drawn features in the classifier's space: log of the positive ones."""
+    x = np.array(f, dtype=float)
+    x[:, LOG_FEATURES] = np.log(np.maximum(x[:, LOG_FEATURES], 1e-12))
+    return x[:, DRAWN]
+
+
+def cv_auc(a, b, groups):
+    """Cross-validated ROC AUC of a standardised logistic regression separating sample
+    ``a`` from sample ``b`` (rows: windows; ``groups[i]`` the state of row i of each).
+
+    Folds hold out whole states (5-fold ``GroupKFold``): within a state the two samples
+    come from different structures (the unit's own against a bank structure), so a
+    classifier that saw a state's windows in training could tell them apart by the
+    structure's level alone, which says nothing about the two distributions."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.metrics import roc_auc_score
+    from sklearn.model_selection import GroupKFold, cross_val_predict
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    X = np.vstack([to_space(a), to_space(b)])
+    y = np.r_[np.zeros(len(a)), np.ones(len(b))]
+    clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=5000))
+    g = np.r_[groups, groups]
+    p = cross_val_predict(clf, X, y, groups=g, cv=GroupKFold(5), method="predict_proba")[:, 1]
+    return float(roc_auc_score(y, p))
+
+
+def median_spread(full_by_state, n_boot=400, seed=0):
+    """Seed-to-seed spread of the full fidelity's pooled per-feature median: the standard
+    deviation over a bootstrap of the states (each state's unit, structure and windows
+    are one seed's draw), in the classifier's space."""
+    rng = np.random.default_rng(seed)
+    xs = [to_space(f) for f in full_by_state]
+    n = len(xs)
+    meds = np.array(
+        [np.median(np.vstack([xs[i] for i in rng.integers(n, size=n)]), axis=0)
+         for _ in range(n_boot)]
+    )  # fmt: skip
+    return meds.std(axis=0)
+
+
+def compare(table, n_states=20, n_windows=32, seed=11):
+    """Everything the fidelity tests assert, at ``n_states`` random states."""
+    states = random_states(n_states, seed)
+    full, sur, gau, h_full, h_sur = [], [], [], [], []
+    for i, st in enumerate(states):
+        f, h = full_sample(st, n_windows, [seed, i, 0])
+        full.append(f)
+        h_full.append(h)
+        s, hs = surrogate_sample(table, st, n_windows, [seed, i, 1])
+        sur.append(s)
+        h_sur.append(hs)
+        gau.append(gaussian_sample(table, st, n_windows, [seed, i, 2]))
+    F, S, G = np.vstack(full), np.vstack(sur), np.vstack(gau)
+    groups = np.repeat(np.arange(n_states), n_windows)
+    return {
+        "auc": cv_auc(F, S, groups),
+        "auc_gaussian": cv_auc(F, G, groups),
+        "median_full": np.median(to_space(F), axis=0),
+        "median_surrogate": np.median(to_space(S), axis=0),
+        "median_spread": median_spread(full),
+        "hmin_rel_err": np.abs(np.array(h_sur) / np.array(h_full) - 1.0),
+        "names": [n for n, d in zip(FEATURE_NAMES, DRAWN, strict=True) if d],
+    }
