@@ -32,6 +32,28 @@ def _steps_per_second(env, action, n_steps):
     return n_steps / (time.perf_counter() - t0)
 
 
+def first_make_seconds(grid: str = "default") -> float:
+    """Seconds from a fresh interpreter's ``gym.make("bigend/BearingWear-v1")`` to its
+    first observation with ``BIGEND_CACHE_DIR`` an empty folder (the shipped table, or a
+    build where none matches), measured in a subprocess."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    code = (
+        "import time; t = time.perf_counter(); import gymnasium as gym, envs; "
+        f"e = gym.make(envs.ENV_ID, surrogate_grid={grid!r}); e.reset(seed=0); "
+        "print(time.perf_counter() - t)"
+    )
+    with tempfile.TemporaryDirectory() as d:
+        env = {**os.environ, "BIGEND_CACHE_DIR": d}
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
 def bench_env(quick: bool = False) -> dict:
     """Steps per second of the environment: single env with ``full`` and ``surrogate``
     fidelity, and the batched vector env with 64 sub-envs (steps summed over sub-envs).
@@ -55,6 +77,7 @@ def bench_env(quick: bool = False) -> dict:
             "vector64_steps_per_s_min": 200000,
         },
     }
+    out["first_make_s"] = first_make_seconds(grid)
     a = np.zeros(2, dtype=np.float32)
     env = gym.make("bigend/BearingWear-v0", fidelity="surrogate", surrogate_grid=grid)
     _steps_per_second(env, a, 200)
