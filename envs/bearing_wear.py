@@ -547,7 +547,8 @@ BearingWearEnv.__doc__ += (
     | `record_signal` | `False` | also return the raw window as ``info["signal"]`` |
     | `render_mode` | `None` | `"rgb_array"` |
 
-    (1) With full fidelity; the surrogate's features are always the nominal unit's.
+    (1) The surrogate's unit carries a structure index into the table's feature bank,
+    drawn from its ``structure_seed`` (``"nominal"``: index 0, the nominal unit).
 
     ## Fidelity
 
@@ -556,9 +557,10 @@ BearingWearEnv.__doc__ += (
     the mixed wear law (:func:`simulator.bearing.wear.mixed_wear_rate`) and a fresh 16-cycle
     vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
-    built (wear rate within 5 % of the full simulator off the nodes, features drawn from
-    each node's run-to-run spread): about 30,000 steps/s, and about 300,000 summed over a
-    64-env vector env.
+    built (wear rate within 5 % of the full simulator off the nodes; features drawn as
+    whole full-pipeline vectors from each node's bank of structures and windows, in log
+    space, :mod:`envs._nodes`; the bank is simulated at the table's nominal roughness):
+    about 30,000 steps/s, and about 300,000 summed over a 64-env vector env.
 
     ## Version History
 
