@@ -176,6 +176,7 @@ class BearingWearEnv(gym.Env):
         self._area = 2 * math.pi * self._R * self._L
         self._q = np.empty((1, 5))
         self._mult = np.empty(1)
+        self._sidx = np.zeros(1, dtype=np.int64)
         self._table = None
         self._batch = None
         self._sp = np.zeros(1)
@@ -256,7 +257,7 @@ class BearingWearEnv(gym.Env):
         qq[0, 3] = self.unit.viscosity
         qq[0, 4] = np.log(self.unit.roughness)
         self._mult[0] = self.unit.wear_multiplier
-        q = surrogate_response(table, qq, self._mult, [self.np_random])
+        q = surrogate_response(table, qq, self._mult, [self.np_random], self._sidx)
         r = Response(
             wear_rate=float(q["wear_rate"][0]),
             hmin=float(q["hmin"][0]),
@@ -378,6 +379,7 @@ class BearingWearEnv(gym.Env):
             self._structure = Structure.sample(np.random.default_rng(self.unit.structure_seed))
         batch = self._get_batch()
         batch.set_unit(0, self.unit, hours, stochastic)
+        self._sidx[0] = self._structure_index()
         self._state_end = None
         self._failure = None
         self._done = False
@@ -404,6 +406,14 @@ class BearingWearEnv(gym.Env):
         if self.record_signal:
             info["signal"] = r.signal
         return self._obs(r, speed, load), info
+
+    def _structure_index(self):
+        """The unit's structure in the surrogate's feature bank (0: the nominal unit)."""
+        if self.structure_mode == "nominal":
+            return 0
+        from .surrogate import structure_index
+
+        return structure_index(self.unit.structure_seed, self.table.n_structures)
 
     def _anchors(self, r: Response, speed, load):
         """Full fidelity: the simulator's rate and h_min over the table's at c now."""
@@ -538,7 +548,8 @@ BearingWearEnv.__doc__ += (
     | `record_signal` | `False` | also return the raw window as ``info["signal"]`` |
     | `render_mode` | `None` | `"rgb_array"` |
 
-    (1) With full fidelity; the surrogate's features are always the nominal unit's.
+    (1) The surrogate's unit carries a structure index into the table's feature bank,
+    drawn from its ``structure_seed`` (``"nominal"``: index 0, the nominal unit).
 
     ## Fidelity
 
@@ -547,9 +558,10 @@ BearingWearEnv.__doc__ += (
     the mixed wear law (:func:`simulator.bearing.wear.mixed_wear_rate`) and a fresh 16-cycle
     vibration window: 100-104 steps/s at a held set-point and about 70 with a new set-point
     every step on two cores. ``"surrogate"`` reads a response table the full simulator
-    built (wear rate within 5 % of the full simulator off the nodes, features drawn from
-    each node's run-to-run spread): about 30,000 steps/s, and about 300,000 summed over a
-    64-env vector env.
+    built (wear rate within 5 % of the full simulator off the nodes; features drawn as
+    whole full-pipeline vectors from each node's bank of structures and windows, in log
+    space, :mod:`envs._nodes`; the bank is simulated at the table's nominal roughness):
+    about 30,000 steps/s, and about 300,000 summed over a 64-env vector env.
 
     ## Version History
 

@@ -44,6 +44,7 @@ from .degradation import (
     U_STOCH,
 )
 from .response import surrogate_response
+from .surrogate import structure_index
 
 __all__ = ["BearingWearVectorEnv", "surrogate_response"]
 
@@ -76,6 +77,13 @@ class BearingWearVectorEnv(VectorEnv):
             raise ValidationError(f"render_mode={render_mode!r}: the vector env does not render")
         # the vector env is the batched surrogate: fidelity 'surrogate' only
         check_choice("fidelity", fidelity, ("surrogate",))
+        if obs_mode == "signal":
+            raise ValidationError(
+                "obs_mode='signal' is not supported by the vector env: a raw window is one "
+                "vibration synthesis per sub-env and step (about 12 ms, the full pipeline), "
+                "which batching cannot share; use gymnasium.vector.SyncVectorEnv or "
+                "AsyncVectorEnv over BearingWearEnv(obs_mode='signal')"
+            )
         check_choice("obs_mode", obs_mode, ("features", "state"))
         self._template = BearingWearEnv(
             obs_mode=obs_mode,
@@ -103,6 +111,7 @@ class BearingWearVectorEnv(VectorEnv):
             raise ValueError(f"max_episode_steps={max_episode_steps} must be >= 1")
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._sidx = np.zeros(self.num_envs, dtype=np.int64)
         self._batch = None
         self._closed_vec = False
         self._idx = np.arange(self.num_envs)
@@ -143,6 +152,11 @@ class BearingWearVectorEnv(VectorEnv):
             u = sample_unit(self._rngs[i], opts or None)
             b.set_unit(i, u, hours, stochastic)
             self._elapsed[i] = 0
+            self._sidx[i] = (
+                0
+                if self._template.structure_mode == "nominal"
+                else structure_index(u.structure_seed, self.table.n_structures)
+            )
 
     def _respond(self, idx, speed, load):
         b = self._batch
@@ -154,7 +168,9 @@ class BearingWearVectorEnv(VectorEnv):
         q[:, 4] = b.U[idx, U_LOGSIG]
         if not hasattr(self.table, "_packed"):
             self.table._pack()
-        return surrogate_response(self.table, q, b.U[idx, U_MULT], [self._rngs[i] for i in idx])
+        return surrogate_response(
+            self.table, q, b.U[idx, U_MULT], [self._rngs[i] for i in idx], self._sidx[idx]
+        )
 
     def _obs(self, idx, q, speed, load, out, rate_now):
         if self.obs_mode == "features":
