@@ -1,4 +1,4 @@
-"""Baseline operating policies of ``bigend/BearingWear-v0``.
+"""Baseline operating policies of ``bigend/BearingWear-v1`` (and v0: same spaces).
 
 Every policy is a callable ``policy(obs, info) -> action`` that returns an action of the
 env's action space (normalised ``[-1, 1]`` set-points, or a ``Discrete(9)`` index), plus a
@@ -21,7 +21,9 @@ duty       a daily duty cycle: set-points switched by the hour of the day
 
 The knock indicator (``simulator.vibration.features``) is the peak of the cycle-averaged squared
 envelope in the monitored cylinder's window over that of the other cylinders: about 1
-for a healthy bearing, rising past 2-4 as the worn clearance makes the big end knock.
+for a healthy bearing, rising past 2-4 as the worn clearance makes the big end knock
+(on v1 only in the last few per cent of a held set-point's life in hours, where the
+wear runs away: :data:`DEFAULT_KNOCK_THRESHOLD`).
 The latch matters: a worn bearing run gently knocks less, so an unlatched rule would
 return to harsh operation and oscillate.
 """
@@ -50,11 +52,15 @@ __all__ = [
 #: Index of the knock indicator in the ``features`` observation.
 KNOCK_INDEX = FEATURE_NAMES.index("knock_ratio")
 
-#: Default knock-ratio threshold of the ``threshold`` policy [-]. Healthy bearings read
-#: about 1 (single records 0.9-1.2); on the nominal unit at the harsh set-point the
-#: ratio first passes 1.5 near 290 um, about three record spreads above the healthy
-#: level. Wear runs away beyond about 2x the initial clearance (the film thins as the
-#: clearance grows), so a later alarm comes too late to save the unit.
+#: Default knock-ratio threshold of the ``threshold`` policy [-]. Measured on v1 (coarse
+#: surrogate, the nominal unit of ``tests/agents/conftest.py``, stochastic process off,
+#: 1 h steps to resolve the curve): healthy records read about 1 (1000 gentle-hold records
+#: 0.70-1.34, 40 units at reset 0.80-1.24 as the 5-95 % range); at the harsh set-point the
+#: median record passes 1.5 at 180-190 um (1.8x the initial clearance), at 538 h of a
+#: 563 h life that ends in ``lining_wear_through`` at 250 um, so at v1's 25 h steps the
+#: alarm fires about one step before the failure; at 2250 rpm / 80 N m the ratio rises
+#: earlier (records' 90th percentile at 1.5 near 165 um). A lower level alarms on healthy
+#: noise: 1.5 is above every healthy record measured.
 DEFAULT_KNOCK_THRESHOLD = 1.5
 
 #: Names accepted by :func:`make_policy`.
@@ -177,7 +183,7 @@ class ThresholdPolicy:
     Parameters
     ----------
     env : gymnasium.Env
-        A ``bigend/BearingWear-v0`` env with ``obs_mode="features"`` (the knock indicator
+        A ``bigend/BearingWear`` env with ``obs_mode="features"`` (the knock indicator
         is read from the observation, never from ground truth).
     threshold : float
         Knock-ratio alarm level [-], in (0, 1e6].

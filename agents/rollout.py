@@ -266,7 +266,7 @@ def run_rollout(
     """
     import gymnasium as gym
 
-    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
+    from envs import ENV_ID
     from envs.surrogate import GRIDS
     from simulator._validation import check_choice, check_range
 

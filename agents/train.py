@@ -1,4 +1,4 @@
-"""Train a stable-baselines3 agent on ``bigend/BearingWear-v0`` and compare it to baselines.
+"""Train a stable-baselines3 agent on ``bigend/BearingWear-v1`` and compare it to baselines.
 
 A thin shim in the rl-zoo3 manner: hyperparameters come from
 ``agents/hyperparams/<algo>.yml`` keyed by env id; the env is a ``make_vec_env`` of
@@ -90,13 +90,13 @@ def load_hyperparams(algo: str = "ppo", env_id: str | None = None, path=None) ->
     algo : str
         Algorithm name; the default file is ``agents/hyperparams/<algo>.yml``.
     env_id : str, optional
-        Key of the block (default ``bigend/BearingWear-v0``).
+        Key of the block (default ``bigend/BearingWear-v1``, :data:`envs.ENV_ID`).
     path : str or path-like, optional
         YAML file to read instead of the packaged one.
     """
     import yaml
 
-    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
+    from envs import ENV_ID
 
     env_id = env_id or ENV_ID
     path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
@@ -443,7 +443,7 @@ def train(
     algo : str
         One of :data:`ALGOS`.
     env_id : str, optional
-        Gymnasium id (default ``bigend/BearingWear-v0``); also the key of the YAML block.
+        Gymnasium id (default ``bigend/BearingWear-v1``); also the key of the YAML block.
     hyperparams_path : str or path-like, optional
         rl-zoo3 YAML file (default ``agents/hyperparams/<algo>.yml``).
     n_timesteps : int, optional
@@ -483,7 +483,7 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     import envs  # noqa: F401  (registers the ids)
-    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
+    from envs import ENV_ID
     from simulator._validation import check_choice
     from simulator.io import atomic_write_text, write_dataframe_csv
 
@@ -788,7 +788,7 @@ def evaluate(
 # ---------------------------------------------------------------------- CLI
 def add_train_parser(subparsers):
     """Add the ``train`` subcommand to ``subparsers`` (of :func:`agents.cli.build_parser`)."""
-    from envs import ENV_ID_V0 as ENV_ID  # the agents half moves to v1 with issue 15
+    from envs import ENV_ID
     from envs.surrogate import GRIDS
     from simulator._cli_common import _range
 

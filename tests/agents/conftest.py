@@ -52,7 +52,7 @@ def coarse_env(agents_cache_dir):
 
     import envs  # noqa: F401
 
-    env = gym.make("bigend/BearingWear-v0", **COARSE)
+    env = gym.make("bigend/BearingWear-v1", **COARSE)
     _ = env.unwrapped.table
     yield env
     env.close()

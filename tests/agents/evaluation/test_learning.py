@@ -1,18 +1,23 @@
-"""A learning signal: PPO beats the random policy on fixed held-out units.
+"""A learning signal on v1: PPO beats the random policy on fixed held-out units.
 
-PPO with the packaged hyperparameters (``agents/hyperparams/ppo.yml``), 8192 timesteps
-(two rollouts of 8 envs x 512 steps) on the coarse surrogate with 200-step episodes,
-evaluated with deterministic actions on 40 fixed units (reset seeds 900000-900039,
-disjoint from the training envs' seeds 0-7) against the uniform random policy on the
-same units. The margin is judged by the noise: the stratified bootstrap 95 % CI of the
-IQM return difference (units paired) must exclude 0. Measured for training seeds 0, 1, 2:
-differences of about +1000 to +1200 kWh with CIs of [+480, +1370] or tighter.
+PPO with the packaged v1 hyperparameters (``agents/hyperparams/ppo.yml``), 8192 timesteps
+(two rollouts of 8 envs x 512 steps) on the coarse surrogate of ``bigend/BearingWear-v1``
+with 200-step episodes (5000 service hours), evaluated with deterministic actions on 40
+fixed units (reset seeds 900000-900039, disjoint from the training envs' seeds 0-7)
+against the uniform random policy on the same units. The margin is judged by the noise:
+the stratified bootstrap 95 % CI of the IQM return difference (units paired) must exclude
+0. Measured (shared 2-core machine, coarse table) for training seeds 0, 1, 2: +23,400,
++24,900, +27,700 kWh with CIs [+13,700, +33,100], [+13,200, +37,100], [+15,300,
++40,200] (IQM random 32,100 kWh; a failure costs 20,000 kWh).
 
-What this does and does not show: at this budget the deterministic policy stays close to
-its initial mean action (the mid set-point, 2250 rpm / 80 N m), whose return on these
-units (1380 kWh) is also above random's (864 kWh); the test guards the training and
-evaluation plumbing end to end (normalisation, deterministic actions, reload), not that
-PPO beats the best constant set-point (that is the results' job, experiments/rl_results.py).
+What this does and does not show: at this budget the deterministic policy stays near its
+initial mean action (the mid set-point, 2250 rpm / 80 N m), whose IQM return on these
+units (56,200 kWh) is itself far above random's. Against the mid set-point the same runs
+give -700 [-1,600, +200], +800 [-1,300, +4,200] and +3,700 [+800, +7,400] kWh: not
+distinguishable from the starting point for two seeds of three. The test guards the
+training and evaluation plumbing end to end (normalisation, deterministic actions,
+reload) and that training does not destroy the start; beating the best constant
+set-point is the results' job (``experiments/rl_results.py``).
 """
 
 import numpy as np
@@ -24,7 +29,7 @@ from agents.evaluation.stats import iqm_difference_ci
 from agents.train import load_agent, train
 from tests.agents.conftest import COARSE
 
-from .conftest import ENV_V0
+from .conftest import ENV_V1
 
 KW = {**COARSE, "max_episode_steps": 200}
 UNITS = list(range(900_000, 900_040))
@@ -32,7 +37,7 @@ UNITS = list(range(900_000, 900_040))
 
 @pytest.fixture(scope="module")
 def eval_runner(coarse_env):
-    r = UnitRunner(ENV_V0, KW)
+    r = UnitRunner(ENV_V1, KW)
     yield r
     r.close()
 
@@ -51,7 +56,7 @@ def _margin(runner, run_dir, seed):
 
 def test_ppo_beats_random_on_held_out_units(eval_runner, tmp_path):
     d = train(
-        "ppo", env_id=ENV_V0, n_timesteps=8192, seed=0, out_dir=tmp_path, env_kwargs_override=KW
+        "ppo", env_id=ENV_V1, n_timesteps=8192, seed=0, out_dir=tmp_path, env_kwargs_override=KW
     )
     diff, (lo, hi) = _margin(eval_runner, d, 0)
     assert lo > 0.0, f"IQM return gain over random {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
@@ -62,7 +67,7 @@ def test_ppo_beats_random_on_held_out_units(eval_runner, tmp_path):
 def test_ppo_beats_random_other_seeds(eval_runner, tmp_path, seed):
     """The same for training seeds 1 and 2 (robustness across seeds)."""
     d = train(
-        "ppo", env_id=ENV_V0, n_timesteps=8192, seed=seed, out_dir=tmp_path, env_kwargs_override=KW
+        "ppo", env_id=ENV_V1, n_timesteps=8192, seed=seed, out_dir=tmp_path, env_kwargs_override=KW
     )
     diff, (lo, hi) = _margin(eval_runner, d, seed)
     assert lo > 0.0, f"IQM return gain over random {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
