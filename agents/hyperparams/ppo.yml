@@ -5,14 +5,13 @@
 # "dict(...)" (nn.Tanh / nn.ReLU allowed); learning_rate may be "lin_<value>".
 # env_kwargs go to gymnasium.make, so max_episode_steps is accepted there too.
 #
-# Episodes last up to 1000 one-hour steps (TimeLimit); a harsh unit fails in tens to a
-# few hundred steps, so gamma = 0.995 (a horizon of about 200 steps) sees the 1000 kWh
-# failure penalty from the steps that cause it. Rewards are 8-35 kWh a step and -1000
-# at failure: norm_reward rescales them; the 28 envelope features span many decades
-# (squared-envelope peaks to 1e12): norm_obs with clip_obs 10.
+# Both blocks: the 28 envelope features span many decades (squared-envelope peaks to
+# 1e12): norm_obs with clip_obs 10; norm_reward rescales the rewards.
 #
-# The v1 block is the v0 block (a YAML alias) until v1 is tuned.
-bigend/BearingWear-v0: &ppo
+# v0: episodes last up to 1000 one-hour steps (TimeLimit); a harsh unit fails in tens to
+# a few hundred steps, so gamma = 0.995 (a horizon of about 200 steps) sees the 1000 kWh
+# failure penalty from the steps that cause it; rewards are 8-35 kWh a step.
+bigend/BearingWear-v0:
   n_timesteps: !!float 5e5
   policy: MlpPolicy
   n_envs: 8
@@ -38,4 +37,39 @@ bigend/BearingWear-v0: &ppo
   vf_coef: 0.5
   max_grad_norm: 0.5
 
-bigend/BearingWear-v1: *ppo
+
+# v1 (25 h service-hour steps): rewards are 196-864 kWh a step (1500 rpm / 50 N m to
+# 3000 rpm / 110 N m for 25 h) and -20,000 kWh at failure; episodes last up to 1000 steps
+# (25,000 h). At the defaults the random policy fails in a median 62 steps, the mid
+# set-point in 130, the best population constant (1500 rpm / 80 N m) lives about 770
+# steps (experiments/results/v1/decision_problem.md). gamma = 0.995 (a horizon of about
+# 200 steps, 5000 h) already ranks a hold that fails in ~100 steps below the gentle hold
+# (the penalty is 23 gentle steps; the lost future energy more); norm_reward rescales the
+# 200-20,000 kWh range. Measured on v1 with these values: 8192 steps beat random on 40
+# held-out units (tests/agents/evaluation/test_learning.py); not tuned beyond that.
+bigend/BearingWear-v1:
+  n_timesteps: !!float 5e5
+  policy: MlpPolicy
+  n_envs: 8
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    gamma: 0.995
+    clip_obs: 10.0
+  env_kwargs:
+    obs_mode: features
+    fidelity: surrogate
+    action_type: continuous
+    surrogate_grid: default
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+

@@ -26,13 +26,12 @@ def _life(df):
 
 
 def test_harsh_fails_sooner_than_gentle_on_the_same_unit(coarse_env):
-    """The physics check of the baselines: on the same nominal unit (same seed, same
-    reset options) 3000 rpm / 110 N m thins the film into mixed lubrication and reaches
-    the 4 x clearance limit well inside 400 h (the env docstring: a typical unit fails
-    in 100-200 steps), while 1500 rpm / 50 N m stays in full film and survives the time
-    limit with (almost) no wear. The harsh run still delivers more energy per hour, which
-    is what makes the trade-off worth learning."""
-    env = gym.make("bigend/BearingWear-v0", max_episode_steps=400, **COARSE)
+    """The physics check of the baselines (v1): on the same nominal unit (same seed, same
+    reset options) 3000 rpm / 110 N m thins the film into mixed lubrication and ends in a
+    wear event well inside 400 steps (10,000 h), while 1500 rpm / 50 N m stays in full
+    film and survives the time limit with (almost) no wear. The harsh run still delivers
+    more energy per hour, which is what makes the trade-off worth learning."""
+    env = gym.make("bigend/BearingWear-v1", max_episode_steps=400, **COARSE)
     harsh = rollout_episode(
         env, make_policy("constant", env, speed_rpm=3000, load_nm=110), seed=3, options=NOMINAL_UNIT
     )
@@ -40,8 +39,8 @@ def test_harsh_fails_sooner_than_gentle_on_the_same_unit(coarse_env):
         env, make_policy("constant", env, speed_rpm=1500, load_nm=50), seed=3, options=NOMINAL_UNIT
     )
     assert harsh["terminated"].iloc[-1]
-    assert harsh["failure"].iloc[-1] in ("clearance_limit", "film_collapse")
-    assert _life(harsh) < 400.0
+    assert harsh["failure"].iloc[-1] in ("lining_wear_through", "clearance_limit", "film_collapse")
+    assert _life(harsh) < 400 * 25.0
     assert gentle["truncated"].iloc[-1] and not gentle["terminated"].any()
     assert _life(harsh) < _life(gentle)
     # same unit: identical initial clearance; the gentle unit wore less than 1 % of the
@@ -49,7 +48,8 @@ def test_harsh_fails_sooner_than_gentle_on_the_same_unit(coarse_env):
     assert harsh["clearance_um"].iloc[0] == gentle["clearance_um"].iloc[0]
     assert harsh["clearance_um"].iloc[0] == pytest.approx(100.0, rel=1e-12)
     assert gentle["wear_volume_mm3"].iloc[-1] < 0.01 * harsh["wear_volume_mm3"].iloc[-1]
-    e_rate = harsh["energy_kwh"].iloc[1:].mean() / gentle["energy_kwh"].iloc[1:].mean()
+    # full steps only (the failing step ends at the crossing time)
+    e_rate = harsh["energy_kwh"].iloc[1:-1].mean() / gentle["energy_kwh"].iloc[1:-1].mean()
     assert e_rate == pytest.approx(3000 * 110 / (1500 * 50), rel=1e-12)
 
 
@@ -59,7 +59,7 @@ def test_harsh_never_outlives_gentle_on_drawn_units(coarse_env, seed):
     vary): harsh life <= gentle life and harsh wear >= gentle wear, step for step of the
     shorter run (the surrogate's wear rate grows with speed and load at every
     clearance of the table)."""
-    env = gym.make("bigend/BearingWear-v0", max_episode_steps=200, **COARSE)
+    env = gym.make("bigend/BearingWear-v1", max_episode_steps=200, **COARSE)
     h = rollout_episode(env, make_policy("harsh", env), seed=seed)
     g = rollout_episode(env, make_policy("gentle", env), seed=seed)
     assert _life(h) <= _life(g)
@@ -84,21 +84,22 @@ def test_setpoints_map_through_the_env_physics(coarse_env):
 
 def test_setpoints_follow_custom_ranges():
     """A physics mapping with other ranges moves the mapping with it (no hard-coded
-    1500-3000 rpm): 2500 rpm is mid-range of 1000-4000 rpm."""
-    from envs.v0.bearing_wear import BearingWearEnv
+    1500-3000 rpm): 2250 rpm is mid-range of 1800-2700 rpm (v1's ranges must lie in the
+    surrogate table's box, 1500-3000 rpm and 50-110 N m)."""
+    from envs.bearing_wear import BearingWearEnv
 
     env = BearingWearEnv(
-        physics={"speed_range_rpm": (1000.0, 4000.0), "load_range_nm": (20.0, 120.0)}, **COARSE
+        physics={"speed_range_rpm": (1800.0, 2700.0), "load_range_nm": (60.0, 100.0)}, **COARSE
     )
-    assert np.allclose(setpoint_to_action(env, 2500.0, 70.0), [0.0, 0.0])
-    with pytest.raises(ValueError, match=r"speed_rpm=5000.*\[1000\.0, 4000\.0\] rpm"):
-        make_policy("constant", env, speed_rpm=5000.0, load_nm=70.0)
+    assert np.allclose(setpoint_to_action(env, 2250.0, 80.0), [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"speed_rpm=3000.*\[1800\.0, 2700\.0\] rpm"):
+        make_policy("constant", env, speed_rpm=3000.0, load_nm=80.0)
 
 
 def test_discrete_actions_pick_the_grid():
     """With action_type='discrete' the baselines return indices of the 3 x 3 grid:
     gentle 0 (low, low), harsh 8 (high, high), the mid set-point 4."""
-    from envs.v0.bearing_wear import BearingWearEnv
+    from envs.bearing_wear import BearingWearEnv
 
     env = BearingWearEnv(action_type="discrete", **COARSE)
     assert make_policy("gentle", env)(None) == 0
@@ -153,23 +154,21 @@ def test_threshold_rule_on_synthetic_observations(coarse_env):
 
 
 def test_threshold_policy_extends_life_on_a_nominal_unit(coarse_env):
-    """Closed loop on the nominal unit: the condition-based policy runs harsh until the
-    knock indicator crosses the default threshold, then gentle, and so outlives the harsh
-    policy on the same unit. (It does not always save the unit: near 3x the initial
-    clearance the wear runs away even at the gentle set-point.) Quarter-hour steps: at 3000
-    rpm / 110 N m the wear runs away within an hour once the clearance passes about 2x
-    (207 mm^3/h at 168 um, 855 at 234 um, full simulator), faster than the knock
-    indicator rises above the threshold (about 2.2x); a one-hour step jumps from below the
-    alarm to failure (measured: 168 -> 234 -> 517 um), a quarter-hour step lets the rule
-    act (alarm at 216 um on the coarse table)."""
+    """Closed loop on the nominal unit (v1, stochastic process off): the condition-based
+    policy runs harsh until the knock indicator crosses the default threshold, then gentle,
+    and so outlives the harsh policy on the same unit. One-hour steps: at v1's 25 h steps
+    the whole harsh life is about 23 steps and the ratio passes 1.5 only near 1.8x the
+    initial clearance, about one step before the lining wears through
+    (:data:`agents.policies.DEFAULT_KNOCK_THRESHOLD`); 1 h steps let the rule act."""
     env = gym.make(
-        "bigend/BearingWear-v0",
+        "bigend/BearingWear-v1",
         max_episode_steps=1000,
-        physics={"hours_per_step": 0.25},
+        physics={"hours_per_step": 1.0},
         **COARSE,
     )
+    opts = {**NOMINAL_UNIT, "stochastic": False}
     res = {
-        n: rollout_episode(env, make_policy(n, env), seed=0, options=NOMINAL_UNIT)
+        n: rollout_episode(env, make_policy(n, env), seed=0, options=opts)
         for n in ("harsh", "threshold")
     }
     thr = res["threshold"]
@@ -204,7 +203,7 @@ def test_bad_arguments_raise_clear_errors(coarse_env):
     with pytest.raises(ValueError, match=r"threshold=0.*out of range"):
         make_policy("threshold", env, threshold=0.0)
     with pytest.raises(ValueError, match=r"obs_mode='features', got obs_mode='state'"):
-        make_policy("threshold", gym.make("bigend/BearingWear-v0", obs_mode="state", **COARSE))
+        make_policy("threshold", gym.make("bigend/BearingWear-v1", obs_mode="state", **COARSE))
     with pytest.raises(ValueError, match=rf"shape \({len(FEATURE_NAMES)},\)"):
         make_policy("threshold", env)(np.zeros(3), {})
     with pytest.raises(TypeError, match="no .unwrapped.physics"):
@@ -221,7 +220,10 @@ def test_duty_cycle_follows_its_daily_schedule(coarse_env):
     normalised action times the range (1500 rpm * 2**-24 ~ 1e-4 rpm; 1e-3 allowed)."""
     from agents.policies import DEFAULT_DUTY_SCHEDULE
 
-    env = gym.make("bigend/BearingWear-v0", max_episode_steps=72, **COARSE)
+    # 1 h steps (v1's default 25 h step is longer than the day)
+    env = gym.make(
+        "bigend/BearingWear-v1", max_episode_steps=72, physics={"hours_per_step": 1.0}, **COARSE
+    )
     pol = make_policy("duty", env, phase_h=0.0)
     assert pol.period_h == 24.0
     df = rollout_episode(env, pol, seed=0, options={**NOMINAL_UNIT, "wear_multiplier": 0.01})

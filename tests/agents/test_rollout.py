@@ -13,12 +13,13 @@ from simulator._cli_common import _Parser
 
 from .conftest import COARSE, NOMINAL_UNIT
 
-PENALTY_KWH = 1000.0  # EnvPhysics.failure_penalty_kwh default
+PENALTY_KWH = 20000.0  # EnvPhysics.failure_penalty_kwh default (v1)
+STEP_H = 25.0  # EnvPhysics.hours_per_step default (v1) [h]
 
 
 @pytest.fixture(scope="module")
 def harsh_run(coarse_env, tmp_path_factory):
-    """Harsh operation of the nominal unit to failure (about 150 steps), written out."""
+    """Harsh operation of the nominal unit to failure (about 23 steps, 560 h), written out."""
     out = tmp_path_factory.mktemp("rollout_harsh")
     df = run_rollout(
         "harsh", seed=11, out_dir=out, max_steps=400, progress=False, options=NOMINAL_UNIT, **COARSE
@@ -56,22 +57,26 @@ def test_files_have_the_columns_and_no_nan(harsh_run):
 
 def test_trajectory_bookkeeping(harsh_run):
     """Against the env's closed forms: clearance never decreases (wear only removes
-    material); one step is one operating hour; energy = T * omega * 1 h
-    (110 N m * 3000 rpm * pi/30 = 34.56 kWh); reward = energy, less the 1000 kWh
-    penalty on the failing step only; the run ends on its first terminal row; the
-    summary agrees with the table (sums to 1e-9 relative)."""
+    material); one step is 25 service hours, the failing step ends at the crossing time
+    (v1: no step overshoots a limit, so the final clearance is at most the 2.5x service
+    limit); energy = T * omega * t (110 N m * 3000 rpm * pi/30 * 25 h = 864 kWh a full
+    step); reward = energy, less the 20,000 kWh penalty on the failing step only; the
+    nominal unit at the harsh set-point wears through its 0.25 mm lining first; the run
+    ends on its first terminal row; the summary agrees with the table (1e-9 relative)."""
     df, out = harsh_run
     assert np.all(np.diff(df["clearance_um"].to_numpy()) >= 0.0)
     assert np.all(np.diff(df["wear_volume_mm3"].to_numpy()) >= 0.0)
-    assert np.array_equal(df["operating_hours"].to_numpy(), df["step"].to_numpy() * 1.0)
-    e = 110.0 * 3000.0 * math.pi / 30.0 / 1000.0
-    assert df["energy_kwh"].iloc[1:].to_numpy() == pytest.approx(e, rel=1e-12)
+    h = df["operating_hours"].to_numpy()
+    assert np.array_equal(h[:-1], df["step"].to_numpy()[:-1] * STEP_H)
+    assert STEP_H * (len(df) - 2) < h[-1] <= STEP_H * (len(df) - 1)
+    p_kw = 110.0 * 3000.0 * math.pi / 30.0 / 1000.0
+    assert df["energy_kwh"].iloc[1:].to_numpy() == pytest.approx(p_kw * np.diff(h), rel=1e-9)
     assert df["reward"].iloc[0] == 0.0 and df["energy_kwh"].iloc[0] == 0.0
     pen = np.where(df["terminated"], PENALTY_KWH, 0.0)
     assert df["reward"].to_numpy() == pytest.approx(df["energy_kwh"] - pen, rel=1e-12)
     ends = (df["terminated"] | df["truncated"]).to_numpy()
     assert ends[-1] and not ends[:-1].any()
-    assert df["failure"].iloc[-1] == "clearance_limit"
+    assert df["failure"].iloc[-1] == "lining_wear_through"
     assert (df["failure"].iloc[:-1] == NO_FAILURE).all()
     assert df["event_state"].iloc[0] == 1.0 and df["event_state"].iloc[-1] == 0.0
     assert np.all(np.diff(df["event_state"].to_numpy()) <= 0.0)
@@ -80,8 +85,8 @@ def test_trajectory_bookkeeping(harsh_run):
     assert summ["life_h"] == df["operating_hours"].iloc[-1]
     assert summ["return_kwh"] == pytest.approx(df["reward"].sum(), rel=1e-9)
     assert summ["energy_kwh"] == pytest.approx(df["energy_kwh"].sum(), rel=1e-9)
-    assert summ["failure"] == "clearance_limit" and summ["terminated"]
-    assert summ["clearance_final_um"] >= summ["clearance_limit_um"]
+    assert summ["failure"] == "lining_wear_through" and summ["terminated"]
+    assert summ["clearance_final_um"] <= summ["clearance_limit_um"] * (1.0 + 1e-9)
 
 
 def test_time_limit_truncates(coarse_env):
@@ -114,7 +119,7 @@ def test_a_callable_policy_is_accepted(coarse_env):
         return np.zeros(2, np.float32)
 
     df = run_rollout(pol, seed=0, max_steps=5, progress=False, **COARSE)
-    assert seen == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert seen == [0.0, 25.0, 50.0, 75.0, 100.0]  # 25 h steps
     assert (df["speed_rpm"].iloc[1:] == 2250.0).all()
 
 
@@ -173,7 +178,7 @@ def test_cli_runs_and_prints_a_summary(coarse_env, tmp_path, capsys):
     line = capsys.readouterr().out.splitlines()[0]
     out = json.loads(line)
     assert out["steps"] == 12 and out["failure"] is None
-    assert out["energy_kwh"] == pytest.approx(12 * 60 * 2000 * math.pi / 30 / 1000, abs=1e-3)
+    assert out["energy_kwh"] == pytest.approx(12 * STEP_H * 60 * 2000 * math.pi / 30 / 1000, abs=1e-3)
     assert {p.name for p in tmp_path.iterdir()} == {
         "trajectory.csv",
         "trajectory.png",

@@ -22,7 +22,7 @@ from agents.train import (
     load_hyperparams,
     train,
 )
-from envs import ENV_ID_V0 as ENV_ID
+from envs import ENV_ID
 from simulator._cli_common import _Parser
 from simulator.vibration.features import FEATURE_NAMES
 
@@ -49,17 +49,27 @@ def test_run_folder_is_complete(trained_run):
 
 def test_episode_log_agrees_with_the_monitor(trained_run):
     """The callback's per-episode energy is the sum of info['energy_kwh']; the Monitor's
-    return is the sum of rewards; the env's reward is energy less the 1000 kWh failure
-    penalty, so return = energy - 1000 * failed (to the Monitor's 6-digit rounding).
-    One step is one hour, so life = length. With 512 steps per sub-env and episodes of
-    at most 200 steps, every sub-env finished at least two episodes."""
+    return is the sum of rewards; the env's reward is energy less the 20,000 kWh failure
+    penalty, so return = energy - 20000 * failed (to the Monitor's 6 significant digits:
+    returns reach 1e5 kWh, so 0.5 kWh). One step is 25 service hours, the failing step
+    ending at the crossing time, so life = 25 h x length for survivors and lies in
+    (25 (length - 1), 25 length] h for failures. With 512 steps per sub-env and episodes
+    of at most 200 steps, every sub-env finished at least two episodes."""
     ep = pd.read_csv(trained_run / EPISODES_FILE)
     assert len(ep) >= 16 and set(ep["env"]) == set(range(8))
-    expect = ep["energy_kwh"] - 1000.0 * ep["failed"]
-    assert np.allclose(ep["return_kwh"], expect, atol=1e-5, rtol=0)
-    assert np.array_equal(ep["life_h"], ep["length"].astype(float))
+    expect = ep["energy_kwh"] - 20000.0 * ep["failed"]
+    assert np.allclose(ep["return_kwh"], expect, atol=0.5, rtol=0)
+    ok, f = ep[~ep["failed"]], ep[ep["failed"]]
+    assert np.array_equal(ok["life_h"], 25.0 * ok["length"].astype(float))
+    assert (f["life_h"] > 25.0 * (f["length"] - 1)).all()
+    assert (f["life_h"] <= 25.0 * f["length"]).all()
     assert (ep["length"] <= 200).all()
-    assert set(ep.loc[ep["failed"], "failure"]) <= {"clearance_limit", "film_collapse"}
+    assert set(ep.loc[ep["failed"], "failure"]) <= {
+        "overlay_wear_through",
+        "lining_wear_through",
+        "clearance_limit",
+        "film_collapse",
+    }
     assert (ep.loc[~ep["failed"], "failure"] == "none").all()
     assert (ep.loc[~ep["failed"], "length"] == 200).all()
 
@@ -87,7 +97,8 @@ def test_model_and_vecnormalize_reload(trained_run):
 def test_evaluate_compares_with_the_baselines(trained_run, tmp_path):
     """evaluate() runs the agent and the baselines on the same units and reports mean
     return, energy, failure rate and life. Checks against closed forms: gentle operation
-    never fails within 200 h and delivers 50 N m * 1500 rpm * pi/30 * 200 h = 1570.8 kWh;
+    never fails within 200 steps (5000 h: v1's gentle hold stays in full film) and delivers
+    50 N m * 1500 rpm * pi/30 * 5000 h = 39,270 kWh;
     harsh lives no longer than gentle; the result is reproducible and written as JSON."""
     res = evaluate(trained_run, n_episodes=2, seed=1000, json_path=tmp_path / "ev.json")
     assert set(res["baselines"]) == {"gentle", "harsh", "threshold", "random"}
@@ -95,10 +106,10 @@ def test_evaluate_compares_with_the_baselines(trained_run, tmp_path):
         for k in ("mean_return_kwh", "mean_energy_kwh", "failure_rate", "mean_life_h"):
             assert math.isfinite(stats[k])
         assert 0.0 <= stats["failure_rate"] <= 1.0
-        assert 0.0 < stats["mean_life_h"] <= 200.0
+        assert 0.0 < stats["mean_life_h"] <= 200 * 25.0
     g = res["baselines"]["gentle"]
-    assert g["failure_rate"] == 0.0 and g["mean_life_h"] == 200.0
-    assert g["mean_energy_kwh"] == pytest.approx(50 * 1500 * math.pi / 30 * 200 / 1000, rel=1e-12)
+    assert g["failure_rate"] == 0.0 and g["mean_life_h"] == 200 * 25.0
+    assert g["mean_energy_kwh"] == pytest.approx(50 * 1500 * math.pi / 30 * 5000 / 1000, rel=1e-9)
     h = res["baselines"]["harsh"]
     assert all(lh <= lg for lh, lg in zip(h["life_h"], g["life_h"], strict=True))
     again = evaluate(trained_run, n_episodes=2, seed=1000, baselines=("harsh",))

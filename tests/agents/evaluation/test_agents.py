@@ -13,16 +13,23 @@ from agents.evaluation.runner import SB3Policy, UnitRunner
 from agents.train import ALGOS, EVALUATIONS_FILE, load_agent, load_hyperparams, train
 from tests.agents.conftest import COARSE
 
-from .conftest import ENV_V0
+from .conftest import ENV_V0, ENV_V1
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
-@pytest.mark.parametrize("algo", ["sac", "a2c", "recurrentppo"])
-def test_hyperparams_keyed_by_v0_and_v1(algo):
-    """Both ids have a block, the same values for now (v1 not tuned yet)."""
-    assert algo in ALGOS
-    assert load_hyperparams(algo, ENV_V0) == load_hyperparams(algo, "bigend/BearingWear-v1")
+@pytest.mark.parametrize("algo", ["ppo", "sac", "a2c", "recurrentppo"])
+def test_hyperparams_keyed_by_v1_and_v0(algo):
+    """Each file has a block of its own for each id (rl-zoo3 reads the block of the env it
+    trains); the default id is v1 (``envs.ENV_ID``)."""
+    import yaml
+
+    import envs
+
+    assert algo in ALGOS and envs.ENV_ID == ENV_V1
+    doc = yaml.safe_load((ROOT / "agents" / "hyperparams" / f"{algo}.yml").read_text())
+    assert set(doc) == {ENV_V0, ENV_V1}
+    assert load_hyperparams(algo) == doc[ENV_V1]
 
 
 @pytest.mark.parametrize(
@@ -37,7 +44,7 @@ def test_trains_and_reloads(algo, coarse_env, tmp_path):
     kw = {**COARSE, "max_episode_steps": 100}
     d = train(
         algo,
-        env_id=ENV_V0,
+        env_id=ENV_V1,
         n_timesteps=300,
         seed=0,
         out_dir=tmp_path,
@@ -46,7 +53,7 @@ def test_trains_and_reloads(algo, coarse_env, tmp_path):
         eval_units=4,
     )
     assert (d / EVALUATIONS_FILE).is_file()
-    r = UnitRunner(ENV_V0, kw)
+    r = UnitRunner(ENV_V1, kw)
     try:
         res = []
         for _ in range(2):
@@ -61,7 +68,7 @@ def test_trains_and_reloads(algo, coarse_env, tmp_path):
 
 
 def test_rl_zoo3_trains_the_env(tmp_path):
-    """``python -m rl_zoo3.train --algo ppo --env bigend/BearingWear-v0 --gym-packages envs
+    """``python -m rl_zoo3.train --algo ppo --env bigend/BearingWear-v1 --gym-packages envs
     --conf-file agents/hyperparams/ppo.yml -n 256``: the env and the YAML are usable by
     rl-zoo3 unchanged (needs rl-zoo3==2.9.2 in the test extra)."""
     pytest.importorskip("rl_zoo3", reason="rl-zoo3 is not installed (needs rl-zoo3==2.9.2)")
@@ -72,7 +79,7 @@ def test_rl_zoo3_trains_the_env(tmp_path):
         "--algo",
         "ppo",
         "--env",
-        ENV_V0,
+        ENV_V1,
         "--gym-packages",
         "envs",
         "--conf-file",

@@ -16,7 +16,7 @@ from agents.evaluation.baselines import (
 from agents.evaluation.runner import UnitRunner
 from tests.agents.conftest import COARSE
 
-from .conftest import ENV_V0
+from .conftest import ENV_V1
 
 SEEDS = list(range(100, 108))
 
@@ -34,7 +34,7 @@ def test_vector_env_equals_single_env(runner, pol):
     """The vector env's sub-env i reproduces the single env reset with seed s0 + i (its
     docstring's contract) and the policies depend only on a unit's own observations and
     seed: every per-unit KPI and the recorded trajectory are bit-identical."""
-    single = UnitRunner(ENV_V0, COARSE, vectorized=False)
+    single = UnitRunner(ENV_V1, COARSE, vectorized=False)
     try:
         a, ta = runner.run(SEEDS, pol, trajectory_seeds=[101])
         b, tb = single.run(SEEDS, pol, trajectory_seeds=[101])
@@ -45,13 +45,18 @@ def test_vector_env_equals_single_env(runner, pol):
 
 
 def test_kpis_follow_their_definitions(runner):
-    """Energy is brake power times time, load * omega * 1 h / 1000 per step [kWh]; the
-    return is energy less the 1000 kWh penalty at failure; life = steps (1 h steps)."""
+    """Energy is brake power times service time, load * omega * t / 1000 [kWh] with t the
+    life (v1: 25 h steps, the failing step ending at the crossing time); the return is
+    energy less the 20,000 kWh penalty at failure; a survivor's life is 25 h x steps, a
+    failed unit's lies in (25 (steps - 1), 25 steps] h."""
     df, tr = runner.run(SEEDS, ConstantSetpoint(2250.0, 80.0), trajectory_seeds=SEEDS[:1])
-    per_step = 80.0 * 2250.0 * np.pi / 30.0 / 1000.0
-    assert np.allclose(df["energy_kwh"], per_step * df["steps"], rtol=1e-12)
-    assert np.allclose(df["return_kwh"], df["energy_kwh"] - 1000.0 * df["failed"], rtol=1e-12)
-    assert np.array_equal(df["life_h"], df["steps"].astype(float))
+    power_kw = 80.0 * 2250.0 * np.pi / 30.0 / 1000.0
+    assert np.allclose(df["energy_kwh"], power_kw * df["life_h"], rtol=1e-9)
+    assert np.allclose(df["return_kwh"], df["energy_kwh"] - 20000.0 * df["failed"], rtol=1e-12)
+    ok = ~df["failed"]
+    assert np.array_equal(df.loc[ok, "life_h"], 25.0 * df.loc[ok, "steps"].astype(float))
+    f = df[df["failed"]]
+    assert (f["life_h"] > 25.0 * (f["steps"] - 1)).all() and (f["life_h"] <= 25.0 * f["steps"]).all()
     assert (df.loc[df.failed, "failure"] != "none").all()
     t = tr[SEEDS[0]]
     assert len(t) == df["steps"].iloc[0] + 1 and np.all(np.diff(t["clearance_um"]) >= 0)
@@ -122,4 +127,4 @@ def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="env_id='bigend/Nope-v0' is not registered"):
         UnitRunner("bigend/Nope-v0")
     with pytest.raises(ValueError, match="vectorized=True"):
-        UnitRunner(ENV_V0, {"fidelity": "full"}, vectorized=True)
+        UnitRunner(ENV_V1, {"fidelity": "full"}, vectorized=True)

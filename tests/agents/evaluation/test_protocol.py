@@ -14,7 +14,7 @@ from agents.evaluation.stats import iqm
 from simulator._cli_common import _Parser
 from tests.agents.conftest import COARSE
 
-from .conftest import ENV_V0
+from .conftest import ENV_V1
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +26,7 @@ def protocol_out(trained_run, tmp_path_factory):
         [trained_run],
         n_units=8,
         out_dir=out,
-        env_id=ENV_V0,
+        env_id=ENV_V1,
         env_kwargs={**COARSE, "max_episode_steps": 200},
         n_train_units=6,
         grid=SetpointGrid(2, 2),
