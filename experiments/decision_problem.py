@@ -22,7 +22,6 @@ auto``, the default), else the coarse one (about a minute to build); the files s
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
@@ -135,7 +134,7 @@ def _markdown(res) -> str:
             f"| best population constant | {b['speed_rpm']:g} rpm / {b['load_nm']:g} N m | "
             f"{_fmt(b['mean_energy_kwh'])} | {_fmt(b['mean_return_kwh'])} | "
             f"{b['failure_rate']:.2f} | {_fmt(b['mean_life_h'])} |",
-            f"| oracle (per-unit best constant) | "
+            "| oracle (per-unit best constant) | "
             + ", ".join(
                 f"{p['speed_rpm']:g}/{p['load_nm']:g} x{p['units']}" for p in o["setpoints"][:6]
             )

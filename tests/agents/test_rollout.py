@@ -178,7 +178,9 @@ def test_cli_runs_and_prints_a_summary(coarse_env, tmp_path, capsys):
     line = capsys.readouterr().out.splitlines()[0]
     out = json.loads(line)
     assert out["steps"] == 12 and out["failure"] is None
-    assert out["energy_kwh"] == pytest.approx(12 * STEP_H * 60 * 2000 * math.pi / 30 / 1000, abs=1e-3)
+    assert out["energy_kwh"] == pytest.approx(
+        12 * STEP_H * 60 * 2000 * math.pi / 30 / 1000, abs=1e-3
+    )
     assert {p.name for p in tmp_path.iterdir()} == {
         "trajectory.csv",
         "trajectory.png",

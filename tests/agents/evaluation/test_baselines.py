@@ -56,7 +56,9 @@ def test_kpis_follow_their_definitions(runner):
     ok = ~df["failed"]
     assert np.array_equal(df.loc[ok, "life_h"], 25.0 * df.loc[ok, "steps"].astype(float))
     f = df[df["failed"]]
-    assert (f["life_h"] > 25.0 * (f["steps"] - 1)).all() and (f["life_h"] <= 25.0 * f["steps"]).all()
+    assert (f["life_h"] > 25.0 * (f["steps"] - 1)).all() and (
+        f["life_h"] <= 25.0 * f["steps"]
+    ).all()
     assert (df.loc[df.failed, "failure"] != "none").all()
     t = tr[SEEDS[0]]
     assert len(t) == df["steps"].iloc[0] + 1 and np.all(np.diff(t["clearance_um"]) >= 0)

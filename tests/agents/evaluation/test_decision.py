@@ -50,8 +50,9 @@ def test_value_of_information_follows_its_definition(short_runner):
 def test_episode_lengths_follow_their_definitions(short_runner):
     """The gentle hold (1500 rpm / 50 N m) keeps v1's bearings in full film (on the
     nominal unit the clearance grows by 0.1 um in 25,000 h), so within 1000 h no unit
-    fails and every one reaches the 40-step limit: steps quartiles all 40, hours 40 x 25 h, no failure, and
-    energy = T omega t = 50 N m x 1500 rpm x pi/30 x 1000 h / 1000 = 7854 kWh exactly per
+    fails and every one reaches the 40-step limit: steps quartiles all 40, hours
+    40 x 25 h, no failure, and energy = T omega t = 50 N m x 1500 rpm x pi/30 x 1000 h
+    / 1000 = 7854 kWh exactly per
     unit. The harsh hold lives no longer (failure modes sum to the units)."""
     res = episode_lengths(short_runner, UNITS, policies=("gentle", "harsh"))
     g, h = res["gentle"], res["harsh"]
