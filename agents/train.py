@@ -256,7 +256,9 @@ def _episode_stats_callback_class():
                 self._energy[i] += float(info.get("energy_kwh", 0.0))
                 if dones[i] and "episode" in info:
                     ep = info["episode"]
-                    failure = str(info.get("failure", ""))
+                    # v1 reports None before a failure, v0 an empty string
+                    failure = info.get("failure") or ""
+                    failure = str(failure)
                     rec = {
                         "timesteps": int(self.num_timesteps),
                         "env": i,

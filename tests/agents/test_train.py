@@ -270,5 +270,5 @@ def test_cmd_train_trains_and_writes_the_evaluation(coarse_env, tmp_path, capsys
     assert cmd_train(a) == 0
     ev = json.loads((tmp_path / "r" / "evaluation.json").read_text())
     assert ev["n_episodes"] == 1 and ev["env_kwargs"]["max_episode_steps"] == 50
-    assert ev["baselines"]["gentle"]["mean_life_h"] == 50.0
+    assert ev["baselines"]["gentle"]["mean_life_h"] == 50 * 25.0  # 50 steps of 25 h
     assert "agent" in capsys.readouterr().out
