@@ -90,7 +90,7 @@ class EnvPhysics:
     load_range_nm: tuple = (50.0, 110.0)
     hours_per_step: float = 25.0
     wear_acceleration: float = 1.0
-    wear_coefficient: float = 2.0e-5
+    wear_coefficient: float = 7.0e-5
     shell: str = "bimetal"
     clearance_limit_ratio: float = 2.5
     film_collapse_ratio: float = 0.5

@@ -503,7 +503,7 @@ BearingWearEnv.__doc__ += (
     A new unit is drawn from ``self.np_random``: initial radial clearance U(90, 110) um,
     oil viscosity U(8, 15) mPa s (hot SAE 10W-30 to 15W-40), composite roughness
     U(0.25, 0.45) um, a multiplier log-U(0.5, 2) on the wear coefficient
-    ``EnvPhysics.wear_coefficient`` (2e-5), and a structural transfer function.
+    ``EnvPhysics.wear_coefficient`` (7e-5), and a structural transfer function.
     ``reset(options=...)`` fixes any of ``clearance_um``, ``viscosity_pas``,
     ``roughness_um``, ``wear_multiplier``, ``structure_seed``, ``operating_hours`` [h],
     and ``stochastic`` (default True; False replaces the random wear coefficient by its
@@ -565,7 +565,7 @@ BearingWearEnv.__doc__ += (
 
     ## Version History
 
-    * v1: service-time wear (K = 2e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
+    * v1: service-time wear (K = 7e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
       within-step integration, layered shell with wear-through events, the operator's
       service limit and film collapse as separate events, stochastic wear coefficient,
       the RUL of a held set-point, failure penalty 20,000 kWh, set-point ranges equal to

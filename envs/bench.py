@@ -54,9 +54,20 @@ def first_make_seconds(grid: str = "default") -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+#: The nominal unit of ``nominal_life_h`` (the middle of the per-unit draws).
+NOMINAL_UNIT = {
+    "clearance_um": 100.0,
+    "viscosity_pas": 0.0115,
+    "roughness_um": 0.35,
+    "wear_multiplier": 1.0,
+    "structure_seed": 0,
+}
+
+
 def bench_env(quick: bool = False) -> dict:
     """Steps per second of the environment: single env with ``full`` and ``surrogate``
-    fidelity, and the batched vector env with 64 sub-envs (steps summed over sub-envs).
+    fidelity, and the batched vector env with 64 sub-envs (steps summed over sub-envs), for
+    v1 (plain keys) and v0 (``v0_`` keys); and v1's ``nominal_life_h``.
 
     The surrogate uses the ``default`` grid (built and cached on first use: minutes) unless
     ``quick``, which uses the ``coarse`` grid; the action is the mid set-point (2250 rpm,
@@ -78,27 +89,36 @@ def bench_env(quick: bool = False) -> dict:
         },
     }
     out["first_make_s"] = first_make_seconds(grid)
-    a = np.zeros(2, dtype=np.float32)
-    env = gym.make("bigend/BearingWear-v0", fidelity="surrogate", surrogate_grid=grid)
-    _steps_per_second(env, a, 200)
-    out["surrogate_steps_per_s"] = _steps_per_second(env, a, 5000 if quick else 30000)
-    env = gym.make("bigend/BearingWear-v0", fidelity="full", surrogate_grid=grid)
-    _steps_per_second(env, a, 2)
-    out["full_steps_per_s"] = _steps_per_second(env, a, 10 if quick else 40)
-    out["full_steps_per_s_random_actions"] = _steps_per_second(env, None, 10 if quick else 40)
-    vec = gym.make_vec(
-        "bigend/BearingWear-v0",
-        num_envs=64,
-        vectorization_mode="vector_entry_point",
-        surrogate_grid=grid,
-    )
-    acts = np.zeros((64, 2), dtype=np.float32)
-    vec.reset(seed=0)
-    for _ in range(20):
-        vec.step(acts)
-    n = 300 if quick else 2000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        vec.step(acts)
-    out["vector64_steps_per_s"] = 64 * n / (time.perf_counter() - t0)
+    from envs import ENV_ID, ENV_ID_V0
+
+    # the nominal unit's life at the moderate duty: the RUL of holding the mid set-point
+    # (2250 rpm / 80 N m) from new, under the expected wear coefficient (v1's reset info)
+    env = gym.make(ENV_ID, surrogate_grid=grid)
+    _, info = env.reset(seed=0, options=NOMINAL_UNIT)
+    out["nominal_life_h"] = float(info["rul_h"])
+    out["nominal_life_failure"] = info["failure_mode_next"]
+    out["nominal_unit"] = dict(NOMINAL_UNIT)
+    for env_id, prefix in ((ENV_ID, ""), (ENV_ID_V0, "v0_")):
+        a = np.zeros(2, dtype=np.float32)
+        env = gym.make(env_id, fidelity="surrogate", surrogate_grid=grid)
+        _steps_per_second(env, a, 200)
+        out[f"{prefix}surrogate_steps_per_s"] = _steps_per_second(env, a, 5000 if quick else 30000)
+        env = gym.make(env_id, fidelity="full", surrogate_grid=grid)
+        _steps_per_second(env, a, 2)
+        out[f"{prefix}full_steps_per_s"] = _steps_per_second(env, a, 10 if quick else 40)
+        out[f"{prefix}full_steps_per_s_random_actions"] = _steps_per_second(
+            env, None, 10 if quick else 40
+        )
+        vec = gym.make_vec(
+            env_id, num_envs=64, vectorization_mode="vector_entry_point", surrogate_grid=grid
+        )
+        acts = np.zeros((64, 2), dtype=np.float32)
+        vec.reset(seed=0)
+        for _ in range(20):
+            vec.step(acts)
+        n = 300 if quick else 2000
+        t0 = time.perf_counter()
+        for _ in range(n):
+            vec.step(acts)
+        out[f"{prefix}vector64_steps_per_s"] = 64 * n / (time.perf_counter() - t0)
     return out
