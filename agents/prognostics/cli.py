@@ -161,7 +161,12 @@ def cmd_evaluate_rul(args) -> int:
     """Score runs on the test units; write the table and figures; returns 0."""
     CLIError, _ = _cli()
     if args.progpy:
-        raise CLIError("--progpy: the ProgPy model-based baseline is not available yet")
+        try:
+            import progpy  # noqa: F401
+        except ImportError:
+            raise CLIError(
+                "--progpy needs NASA ProgPy, the optional extra: pip install 'bigend-gym[progpy]'"
+            ) from None
     runs = [Path(r) for r in args.runs]
     for r in runs:
         if not (r / "config.json").is_file():
@@ -179,7 +184,7 @@ def cmd_evaluate_rul(args) -> int:
     full = ds.frame[ds.frame["unit"].isin(test)]
     trunc = ds.split("test", truncated=True)
     meta = ds.meta if isinstance(ds.meta, dict) else {}
-    test_data = str(meta.get("fidelity", Path(args.data).name))
+    test_data = str(_fidelity(meta) or Path(args.data).name)
     rows, per_unit, preds = [], [], {}
     for r in runs:
         model = load_run(r)
@@ -202,6 +207,11 @@ def cmd_evaluate_rul(args) -> int:
         rows.append(row)
         per_unit.append(pu.assign(method=name))
         preds[name if name not in preds else f"{name}:{r.name}"] = pf
+    if args.progpy:
+        row, pu, pf = _progpy_row(ds, full, test, test_data, rows, args)
+        rows.append(row)
+        per_unit.append(pu.assign(method="progpy"))
+        preds["progpy"] = pf
     E.write_table(rows, out)
     from simulator.io import atomic_write_text
 
@@ -217,6 +227,45 @@ def cmd_evaluate_rul(args) -> int:
     E.plot_feature_quality(fq, out / "feature_quality.png")
     print((out / "metrics.md").read_text())
     return 0
+
+
+def _progpy_row(ds, full, test, test_data, rows, args):
+    """Score the ProgPy baseline (particle filter + Monte Carlo) on the test units."""
+    from . import evaluate as E
+    from .progpy_baseline import (
+        FULL_NOISE_INFLATION,
+        ProgPyConfig,
+        physics_of_dataset,
+        progpy_predict,
+    )
+
+    meta = ds.meta if isinstance(ds.meta, dict) else {}
+    table, physics = physics_of_dataset(meta)
+    cap = max((r["max_rul_h"] for r in rows), default=ProgPyConfig().max_rul_h)
+    infl = FULL_NOISE_INFLATION if _fidelity(meta) == "full" else 1.0
+    cfg = ProgPyConfig(max_rul_h=cap, noise_inflation=infl, seed=args.seed)
+    trunc = {int(u): int(s) for u, s in _truncation_steps(ds, test).items()}
+    pf, pl = progpy_predict(
+        full, list(ds.feature_columns), table, physics, sorted(test), cfg, truncation=trunc
+    )
+    row, pu = E.score_method(
+        "progpy", test_data, pf, full, pl, ds.test_rul, max_rul_h=cap, alpha=args.alpha,
+        lam=args.lam, seed=args.seed,
+    )  # fmt: skip
+    row["run"] = "progpy"
+    return row, pu, pf
+
+
+def _fidelity(meta):
+    """The dataset's fidelity (``meta.json``'s env kwargs), or None."""
+    kw = meta.get("env_kwargs") if isinstance(meta, dict) else None
+    return meta.get("fidelity") or (kw.get("fidelity") if isinstance(kw, dict) else None)
+
+
+def _truncation_steps(ds, units):
+    """The last step of each truncated test unit."""
+    tr = ds.split("test", truncated=True)
+    return tr.groupby("unit")["step"].max().to_dict()
 
 
 def _standalone_parser():  # for tests and ``python -m agents.prognostics.cli``
