@@ -8,7 +8,7 @@ Per test unit (its parameters unknown, as to any prognoser):
    middle of their ranges (the model cannot see them).
 2. **Filter**: ProgPy's ``ParticleFilter`` over the unit's rows in time order,
    ``estimate(t, u, z)`` with ``t`` the service hours, ``u`` the row's set-point and ``z``
-   the observed outputs (``knock_ratio``, ``hor``, ``band_rms_3200_6400``); process
+   the observed outputs (``knock_ratio``, ``hor``); process
    noise: the env's contamination events and a roughening jitter
    (:mod:`agents.prognostics.progpy_model`); measurement noise: the table's run-to-run
    std at a new unit's state times ``noise_inflation``;
@@ -72,7 +72,7 @@ class ProgPyConfig:
     num_particles: int = 200
     max_rul_h: float = 3000.0
     noise_inflation: float = 1.0
-    clearance_jitter: float = 0.01
+    clearance_jitter: float = 0.05
     multiplier_jitter: float = 0.05
     n_samples: int = 100
     seed: int = 0
@@ -190,9 +190,9 @@ def monte_carlo_rul(model, filt, u, t_now, cfg: ProgPyConfig) -> dict:
 
     from .progpy_model import event_dt
 
-    noise = {
-        k: model.parameters[k] for k in ("contamination_noise", "clearance_jitter")
-    } | {"multiplier_jitter": model.parameters["multiplier_jitter"]}
+    noise = {k: model.parameters[k] for k in ("contamination_noise", "clearance_jitter")} | {
+        "multiplier_jitter": model.parameters["multiplier_jitter"]
+    }
     for k in noise:  # the prediction follows the expected path from each particle
         model.parameters[k] = 0.0 if k != "contamination_noise" else False
     try:

@@ -27,7 +27,7 @@ path, the shell's layers), on the unit's thresholds built as
 :meth:`envs.batch.UnitBatch.set_unit` builds them. A step never overshoots an event: the
 failing step stops at the crossing clearance and ``hours`` holds the crossing time.
 
-**Outputs** (default ``knock_ratio``, ``hor`` and ``band_rms_3200_6400``, any of
+**Outputs** (default ``knock_ratio`` and ``hor``, ratios that a per-unit structure scales less, any of
 :data:`simulator.vibration.features.FEATURE_NAMES`): the surrogate table's feature mean at
 the state; the measurement model is ``mean + std N(0, 1)`` with the table's std at the
 state (:meth:`BearingWearModel.output_std`), as the surrogate env draws its features.
@@ -95,7 +95,7 @@ STATES = (
     "load_nm",
 )
 INPUTS = ("speed_rpm", "load_nm")
-DEFAULT_OUTPUTS = ("knock_ratio", "hor", "band_rms_3200_6400")
+DEFAULT_OUTPUTS = ("knock_ratio", "hor")
 
 #: The aggregate event: the first of the terminal failure modes (the env's episode end).
 FAILURE_EVENT = "failure"
