@@ -24,13 +24,22 @@ def _save(fig, path: str) -> None:
 
 
 def write_figures(root: str, sides: list[dict], splits: dict) -> list[str]:
+    """Under matplotlib's default style (so that the bytes do not depend on what the calling
+    process set in ``rcParams``, e.g. a test session's earlier plots), :func:`_write`."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    with plt.style.context("default"), matplotlib.rc_context({"svg.hashsalt": "bigend"}):
+        return _write(root, sides, splits)
+
+
+def _write(root: str, sides: list[dict], splits: dict) -> list[str]:
     """Write ``figures/paths.png`` (clearance [um] and knock indicator ``knock_ratio``
     [-] against operating hours [h] for up to :data:`SAMPLE_UNITS` units) and
     ``figures/lives.png`` (histogram of unit lives [h], failed and censored, and counts
     of failure modes). Returns the file names relative to ``root``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     import pyarrow.parquet as pq
 
