@@ -110,7 +110,11 @@ def test_parser_errors_exit_2_naming_the_argument(argv, needle, capsys):
     assert needle in err and err.count("\n") == 1
 
 
-def test_progpy_flag_and_missing_paths_are_clear_errors(tmp_path, capsys):
+def test_progpy_flag_and_missing_paths_are_clear_errors(tmp_path, capsys, monkeypatch):
+    """``--progpy`` without ProgPy installed (hidden here) names the flag and the extra."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "progpy", None)
     run = tmp_path / "run"
     run.mkdir()
     (run / "config.json").write_text("{}")
@@ -129,7 +133,8 @@ def test_progpy_flag_and_missing_paths_are_clear_errors(tmp_path, capsys):
         )
         == 2
     )
-    assert "--progpy" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--progpy" in err and "bigend-gym[progpy]" in err
     assert (
         main(
             [
