@@ -27,10 +27,11 @@ path, the shell's layers), on the unit's thresholds built as
 :meth:`envs.batch.UnitBatch.set_unit` builds them. A step never overshoots an event: the
 failing step stops at the crossing clearance and ``hours`` holds the crossing time.
 
-**Outputs** (default ``knock_ratio`` and ``hor``, ratios that a per-unit structure scales less, any of
-:data:`simulator.vibration.features.FEATURE_NAMES`): the surrogate table's feature mean at
-the state; the measurement model is ``mean + std N(0, 1)`` with the table's std at the
-state (:meth:`BearingWearModel.output_std`), as the surrogate env draws its features.
+**Outputs** (default ``knock_ratio`` and ``hor``, ratios that a per-unit structure scales
+less; any of :data:`simulator.vibration.features.FEATURE_NAMES`): the surrogate table's
+feature mean at the state; the measurement model is ``mean + std N(0, 1)`` with the
+table's std at the state (:meth:`BearingWearModel.output_std`), as the surrogate env draws
+its features.
 
 **Events**: the physics' terminal events in :data:`envs.degradation.EVENTS` order that the
 shell has (no ``overlay_wear_through`` on the default bimetal shell), then ``failure``: the
