@@ -334,7 +334,21 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
         lo = a2[k]
         glo = gk
     if ghi == math.inf:
-        return umax
+        if hi >= umax and lo >= umax:
+            return umax
+        # G becomes infinite inside [lo, hi] (the rate vanishes there: below the asperity
+        # cut-off), so the root is inside: bisection, G summed from lo each time
+        a = lo
+        b = hi
+        for _ in range(100):
+            mid = 0.5 * (a + b)
+            if glo + _g_between(a2, lr, lo, mid, breaks, scales, area, w) > need:
+                b = mid
+            else:
+                a = mid
+            if b - a < 1e-12:
+                break
+        return 0.5 * (a + b)
     a = lo
     b = hi
     frac = (need - glo) / (ghi - glo) if ghi > glo else 0.5
@@ -724,7 +738,8 @@ def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, u
         else:
             out[m, O_RUL] = _expected_time(g_first - mtot, h_new, xe, drain, ageing, xinf, tau,
                                            cfg[CFG_HORIZON])  # fmt: skip
-        out[m, O_NEXT] = mode + 1
+        # the event the hold ends in; none if it never ends (G infinite: no wear)
+        out[m, O_NEXT] = mode + 1 if (failed or g_first < math.inf) else 0
         out[m, O_ES] = es
         if commit:
             S[n, S_C] = c_new

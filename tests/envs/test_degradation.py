@@ -138,3 +138,19 @@ def test_reset_options_checked():
         env.reset(seed=0, options={"stochastic": "no"})
     with pytest.raises(ValueError, match="viscosity_pas"):
         env.reset(seed=0, options={"viscosity_pas": 0.004})
+
+
+def test_a_hold_without_asperity_contact_does_not_wear():
+    """Below the Greenwood-Tripp cut-off (film above 6 sigma all cycle: thick oil, smooth
+    surfaces, gentle set-point) the mixed law's rate is 0: the clearance stays put (to the
+    1e-9 of the interpolant's soft floor, RATE_EPS), the RUL is infinite and the hold ends
+    in no event. (A regression: the step once jumped to the table's last clearance.)"""
+    env = BearingWearEnv(**COARSE)
+    opts = {"clearance_um": 90.0, "viscosity_pas": 0.015, "roughness_um": 0.25}
+    _, info0 = env.reset(seed=0, options=opts)
+    for _ in range(3):
+        _, _, term, _, info = env.step(-np.ones(2, dtype=np.float32))
+    assert info["wear_rate_mm3_h"] == 0.0
+    assert not term
+    assert info["clearance_um"] == pytest.approx(info0["clearance_um"], rel=1e-9)
+    assert info["rul_h"] == math.inf and info["failure_mode_next"] is None
