@@ -94,6 +94,11 @@ class UnitBatch:
         return self.S[:, D.S_HOURS]
 
     @property
+    def x(self):
+        """Contamination levels now [-]."""
+        return self.S[:, D.S_X]
+
+    @property
     def mu(self):
         return self.U[:, D.U_MU]
 

@@ -72,7 +72,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from envs.backend import UNIT_RANGES, EnvPhysics, UnitParams
 from envs.batch import FAILURE_NAMES
-from envs.degradation import EVENTS, SHELLS, degradation_step, scar_volume
+from envs.degradation import EVENTS, SHELLS, scar_volume
 from simulator._validation import check_range
 from simulator.vibration.features import FEATURE_NAMES
 
@@ -261,24 +261,45 @@ class BearingWearModel(PrognosticsModel):
         return ce, breaks, scales, hcrit
 
     def _kernel(self, c, c0, mult, xc, hours, speed, load, dt):
+        from envs import degradation as D
+
         n = c.shape[0]
         ce, br, sc, hcrit = self._unit_arrays(c0, mult)
         a0, a1, a2, a3 = self._ax
         ph = self.physics
-        out = np.empty((n, 8))
+        nb = br.shape[1]
+        U = np.zeros((n, D.U_WIDTH))
+        U[:, D.U_MU] = float(self.parameters["viscosity"])
+        U[:, D.U_LOGSIG] = math.log(self.parameters["roughness"])
+        U[:, D.U_C0] = c0
+        U[:, D.U_HCRIT] = hcrit
+        U[:, D.U_CEV : D.U_CEV + 4] = ce
+        U[:, D.U_CFIRST] = math.inf  # the health index is computed here, not by the kernel
+        U[:, D.U_NB] = nb
+        U[:, D.U_BREAK : D.U_BREAK + nb] = br
+        U[:, D.U_SCALE : D.U_SCALE + nb + 1] = sc
+        U[:, D.U_MULT] = mult
         lo, hi = self._clim
-        degradation_step(
-            self._lt, a0, a1, a2, a3, self._rax,
-            np.ascontiguousarray(speed), np.ascontiguousarray(load),
-            np.full(n, float(self.parameters["viscosity"])),
-            np.full(n, math.log(self.parameters["roughness"])),
-            np.ascontiguousarray(np.clip(c, lo, hi)), ce, br, sc, hcrit, self.terminal,
-            np.ones(n), np.ones(n), np.ascontiguousarray(hours), np.ascontiguousarray(xc),
-            float(dt), float(ph.oil_drain_h), float(ph.oil_ageing),
-            ph.contamination_rate_per_kh / 1000.0, float(ph.contamination_jump_mean),
-            float(ph.contamination_tau_h), False, np.zeros((n, 7)), self.area, 1e9, out,
+        S = np.zeros((n, 5))
+        S[:, D.S_C] = np.clip(c, lo, hi)
+        S[:, D.S_HOURS] = hours
+        S[:, D.S_X] = xc
+        S[:, D.S_ES] = 1.0
+        cfg = np.array(
+            [
+                float(dt), ph.oil_drain_h, ph.oil_ageing, ph.contamination_rate_per_kh / 1000.0,
+                ph.contamination_jump_mean, ph.contamination_tau_h, self.area, 1e9, self.R,
+                self.L,
+            ]
         )  # fmt: skip
-        return out
+        out = np.empty((n, 12))
+        D.degradation_step(
+            self._lt, a0, a1, a2, a3, self._rax, np.arange(n),
+            np.ascontiguousarray(speed, dtype=np.float64),
+            np.ascontiguousarray(load, dtype=np.float64), U, S, np.ones((n, 2)),
+            np.zeros((n, 7)), cfg, self.terminal, False, out,
+        )  # fmt: skip
+        return out[:, :8]
 
     # ------------------------------------------------------------------ ProgPy API
     def initialize(self, u=None, z=None):

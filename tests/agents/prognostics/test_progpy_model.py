@@ -148,7 +148,7 @@ def test_particle_filter_tracks_the_true_clearance(v1_env):
 
     from agents.prognostics.progpy_baseline import ProgPyConfig, _model, track_unit
 
-    rows, cols = _run_unit(v1_env, (1.0, 1.0), seed=5)
+    rows, cols = _run_unit(v1_env, (0.0, 0.0), seed=5)
     g = pd.DataFrame(rows)
     cfg = ProgPyConfig(num_particles=200, max_rul_h=5000.0)
     rng = np.random.default_rng(1)
