@@ -535,6 +535,17 @@ BearingWearEnv.__doc__ += (
     index falling linearly with clearance towards the nearest clearance-defined event,
     never rising, exactly 0 at failure. All of it is in :mod:`envs.degradation`.
 
+    Measured on the default table (``experiments/decision_problem.py``, results in
+    ``experiments/results/v1/``): the nominal unit (100 um, 11.5 mPa s, 0.35 um,
+    multiplier 1) held at the mid set-point lives 6,124 h (245 steps) to lining
+    wear-through (``nominal_life_h`` in the benchmark). Over 100 drawn units, a uniform random
+    policy's episodes last 35 steps at the median (quartiles 9-186, 17 % reach the time
+    limit), the harsh hold (3000 rpm / 110 N m) 5 (2-27), the gentle hold (1500 rpm /
+    50 N m) reaches the 1000-step limit in 99 % of units; failures split between lining
+    wear-through, the service limit and film collapse. The best constant set-point over
+    48 units (1875 rpm / 80 N m) delivers 260,316 kWh on average, the per-unit best
+    constant (an oracle) 416,149 kWh (+59.9 %).
+
     ## Arguments
 
     | argument | default | meaning |
