@@ -76,6 +76,14 @@ def _checks(rows):
                 if seq["rmse_h"] < hi["rmse_h"] and seq["phm08"] < hi["phm08"]
                 else "**the sequence model does not win on both**."
             )
+            + (
+                " The RMSE intervals overlap "
+                f"({list(map(round, seq['rmse_ci95']))} and {list(map(round, hi['rmse_ci95']))} h):"
+                " on these units the difference is not significant."
+                if seq["rmse_ci95"][0] <= hi["rmse_ci95"][1]
+                and hi["rmse_ci95"][0] <= seq["rmse_ci95"][1]
+                else ""
+            )
         )
     learned = [m for m in ("mlp", "sequence") if (m, "surrogate") in by and (m, "full") in by]
     if learned:
