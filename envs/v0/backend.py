@@ -13,12 +13,22 @@ Both return a :class:`Response`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from simulator._validation import check_range
 from simulator.vibration.features import FEATURE_NAMES
+
+# the response of one step (full simulator or table) is v1's, unchanged since v0
+from ..backend import (  # noqa: F401 - re-exported for v0's modules
+    SE_PROFILE_POINTS,
+    WARM_LEAD_DEG,
+    Response,
+    full_response,
+    se_profile,
+    unit_params_to_sim,
+)
 
 __all__ = ["UnitParams", "Response", "EnvPhysics", "full_response", "sample_unit"]
 
@@ -183,150 +193,3 @@ def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitPa
                 v = options[key]
                 vals[fld] = int(v) if fld == "structure_seed" else float(v) * scale
     return UnitParams(**vals)
-
-
-@dataclass
-class Response:
-    """What the bearing does over one operating interval (per unit, per step).
-
-    Attributes
-    ----------
-    wear_rate : float
-        Cycle-mean wear volume rate with the unit's wear coefficient, before time
-        compression [m^3/s].
-    hmin : float
-        Minimum film thickness over the cycle [m].
-    hmin_shell_deg : float
-        Shell angle of the minimum film [deg].
-    eccentricity : float
-        Eccentricity ratio at the minimum film [-].
-    features : ndarray (N_FEATURES,)
-        Envelope features in FEATURE_NAMES order.
-    se_profile : ndarray
-        Cycle-averaged squared envelope against crank angle (for rendering).
-    signal : ndarray or None
-        Raw vibration window (``obs_mode="signal"``).
-    mean_speed_rpm, mean_brake_torque : float
-        Measured operating point.
-    state_end : ndarray or None
-        Coupled state at the end of the cycle (warm start of the next step).
-    """
-
-    wear_rate: float
-    hmin: float
-    hmin_shell_deg: float
-    eccentricity: float
-    features: np.ndarray
-    se_profile: np.ndarray
-    signal: np.ndarray | None = None
-    mean_speed_rpm: float = float("nan")
-    mean_brake_torque: float = float("nan")
-    state_end: np.ndarray | None = None
-    extra: dict = field(default_factory=dict)
-
-
-SE_PROFILE_POINTS = 128
-
-#: Lead of the full fidelity's warm start [deg]: each step integrates from 180 deg before
-#: its cycle, from the previous step's state there. Against a cold start with 3 warm-up
-#: cycles at rtol 1e-6, after set-point changes between 1500/50 and 3000/110 (100-470 um,
-#: measured with stepping to every output at rtol 1e-3): wear rate within 0.7 %, bearing
-#: force within 1.3 % of its peak (6.5 % at 2000 rpm / 50 N m / 470 um, where a warm-up
-#: cycle gave 8 %), as close as a full warm-up cycle.
-WARM_LEAD_DEG = 180.0
-
-
-def se_profile(profile) -> np.ndarray:
-    """The observation's cycle-averaged squared envelope against crank angle, in
-    :data:`SE_PROFILE_POINTS` bins (means of the 512-point profile that
-    :func:`simulator.vibration.monitoring.observe` returns) [(m/s^2)^2]."""
-    prof = np.asarray(profile, dtype=np.float64)
-    return prof.reshape(SE_PROFILE_POINTS, -1).mean(axis=1)
-
-
-def unit_params_to_sim(unit: UnitParams, clearance: float, base=None, rtol: float = 3e-4):
-    """SimulationParams of a unit at its current (equivalent round-bore) clearance.
-
-    The environment's full fidelity integrates at ``rtol`` 3e-4 with dense output
-    (``solver.dense_output``: steps set by the error control, outputs interpolated).
-    With its warm start (``WARM_LEAD_DEG``), against a cold start with 3 warm-up cycles
-    at rtol 1e-6 (300 and 470 um; 1500/50, 2250/80, 3000/110): wear rate within +1.3 %,
-    h_min within 0.1 % (measured). Dense output at rtol 1e-3 would be faster still but
-    reads h_min up to 0.5 % low, and the wear rate, exponential in h_min, up to 8 % high;
-    stepping to every output at rtol 1e-3 is as accurate as dense at 3e-4 and slower.
-    """
-    from simulator.params import default_preset
-
-    base = base or default_preset()
-    return base.with_(
-        bearing__clearance=clearance,
-        bearing__viscosity=unit.viscosity,
-        surface__roughness=unit.roughness,
-        surface__wear_coefficient=base.surface.wear_coefficient * unit.wear_multiplier,
-        solver__rtol=rtol,
-        solver__dense_output=True,
-    )
-
-
-def full_response(
-    unit: UnitParams,
-    clearance: float,
-    speed_rpm: float,
-    load_nm: float,
-    rng: np.random.Generator,
-    structure,
-    band,
-    physics: EnvPhysics,
-    *,
-    state: np.ndarray | None = None,
-    want_signal: bool = False,
-    base=None,
-) -> Response:
-    """Run the simulator, the wear law and the vibration synthesis for one step."""
-    from simulator.bearing.wear import mixed_wear_rate
-    from simulator.dynamics.cycle import simulate
-    from simulator.params import OperatingPoint
-    from simulator.vibration.monitoring import observe
-
-    params = unit_params_to_sim(unit, clearance, base)
-    op = OperatingPoint(speed_rpm, load_nm)
-    if state is not None:
-        # warm start from the previous step's state WARM_LEAD_DEG before the end of its
-        # cycle: the knock happens just after the firing TDC that opens the cycle, so a new
-        # set-point must settle before the reported cycle; it does within about 60 deg
-        # (simulate's lead_deg), so 1.25 cycles replace a warm-up cycle plus the cycle
-        res = simulate(
-            op, params.with_(solver__warmup_cycles=0), initial_state=state, lead_deg=WARM_LEAD_DEG
-        )
-    else:
-        res = simulate(op, params)
-    feats, sig, prof = observe(
-        res,
-        structure,
-        rng,
-        band=band,
-        n_cycles=physics.n_cycles,
-        fs=physics.fs,
-        return_signal=True,
-        return_profile=True,
-    )
-    vec = np.array([feats[k] for k in FEATURE_NAMES], dtype=np.float64)
-    i = int(np.argmin(res.hmin))
-    signal = None
-    if want_signal:
-        x = np.asarray(sig.x, dtype=np.float32)
-        n = physics.signal_samples
-        signal = np.zeros(n, dtype=np.float32)
-        signal[: min(n, x.size)] = x[:n]
-    return Response(
-        wear_rate=mixed_wear_rate(res),
-        hmin=min(float(res.hmin.min()), res.h_min_fine),
-        hmin_shell_deg=float(res.hmin_shell_deg[i]),
-        eccentricity=float(res.eccentricity[i]),
-        features=vec,
-        se_profile=se_profile(prof),
-        signal=signal,
-        mean_speed_rpm=res.mean_speed_rpm,
-        mean_brake_torque=res.mean_brake_torque,
-        state_end=res.state_at(720.0 - WARM_LEAD_DEG),
-    )

@@ -13,7 +13,6 @@ from gymnasium import spaces
 from simulator.vibration.features import FEATURE_NAMES, FEATURE_UNITS
 
 from .backend import (
-    N_FEATURES,
     EnvPhysics,
     Response,
     UnitParams,
@@ -23,41 +22,8 @@ from .backend import (
 
 __all__ = ["BearingWearEnv", "feature_bounds", "STATE_NAMES", "DISCRETE_ACTIONS"]
 
-#: Names of the ``state`` observation (ground truth, for oracles and debugging).
-STATE_NAMES = (
-    "clearance_um",
-    "wear_volume_mm3",
-    "hmin_um",
-    "wear_rate_mm3_h",
-    "viscosity_mpas",
-    "roughness_um",
-    "wear_multiplier",
-    "clearance0_um",
-    "speed_rpm",
-    "load_nm",
-)
-
-#: The discrete action set (``action_type="discrete"``): a 3 x 3 grid of set-points in
-#: normalised units, index = 3 * speed_level + load_level.
-DISCRETE_ACTIONS = np.array(
-    [[s, l] for s in (-1.0, 0.0, 1.0) for l in (-1.0, 0.0, 1.0)], dtype=np.float32
-)
-
-
-def feature_bounds():
-    """Finite float32 bounds of each envelope feature (values are clipped into them)."""
-    lo = np.zeros(N_FEATURES, dtype=np.float32)
-    hi = np.full(N_FEATURES, 1e6, dtype=np.float32)
-    for i, name in enumerate(FEATURE_NAMES):
-        if name == "skewness":
-            lo[i], hi[i] = -1e3, 1e3
-        elif name.startswith("se_peak"):
-            hi[i] = 1e12
-        elif name == "speed_rpm":
-            hi[i] = 10000.0
-        elif name == "load_nm":
-            hi[i] = 500.0
-    return lo, hi
+# the observation and action conventions are v1's, unchanged since v0
+from ..bearing_wear import DISCRETE_ACTIONS, STATE_NAMES, feature_bounds  # noqa: E402
 
 
 class BearingWearEnv(gym.Env):
