@@ -146,7 +146,7 @@ class EnvPhysics:
         te = tuple(self.terminal_events)
         bad = [e for e in te if not isinstance(e, str) or e not in EVENTS]
         if bad or not te:
-            raise ValueError(
+            raise ValidationError(
                 f"terminal_events={te!r}: each must be one of {list(EVENTS)}, at least one"
             )
         object.__setattr__(self, "terminal_events", te)
@@ -269,7 +269,7 @@ def sample_unit(rng: np.random.Generator, options: dict | None = None) -> UnitPa
     if options:
         bad = set(options) - set(OPTION_KEYS) - {"operating_hours", "stochastic"}
         if bad:
-            raise ValueError(
+            raise ValidationError(
                 f"unknown reset option(s) {sorted(bad)}; allowed: {sorted(OPTION_KEYS)}"
             )
         for key, (fld, scale) in OPTION_KEYS.items():

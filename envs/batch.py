@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from simulator._validation import ValidationError
+
 from . import degradation as D
 from .backend import EnvPhysics, UnitParams
 
@@ -143,7 +145,7 @@ class UnitBatch:
         ce[D.EVENTS.index("clearance_limit")] = ph.clearance_limit_ratio * c0
         for e, v in enumerate(ce):
             if v > self._cmax * (1 + 1e-12) and self.terminal[e]:
-                raise ValueError(
+                raise ValidationError(
                     f"the {D.EVENTS[e]} limit of this unit, clearance {v * 1e6:.1f} um, lies "
                     f"beyond the surrogate table's clearance axis (up to "
                     f"{self._cmax * 1e6:.1f} um): lower clearance_limit_ratio or the "

@@ -57,6 +57,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from simulator._validation import ValidationError
 from simulator.vibration.features import FEATURE_NAMES
 
 __all__ = [
@@ -376,7 +377,7 @@ class ResponseTable:
             ("roughness_um", unit.roughness, g.roughness[0], g.roughness[-1], 1e6, "um"),
         ):
             if not (lo * (1 - rel) <= v <= hi * (1 + rel)):
-                raise ValueError(
+                raise ValidationError(
                     f"{name}={v * scale:.6g} is outside the surrogate table's range "
                     f"[{lo * scale:.6g}, {hi * scale:.6g}] {u}"
                 )
