@@ -349,7 +349,23 @@ class BearingWearEnv(gym.Env):
         }
 
     def _setpoint(self, action):
-        # one checker for the single and the vector env (envs.backend.check_actions)
+        # the usual case first: a float (2,) array of finite values (what SB3 and
+        # action_space.sample() give), mapped with scalar arithmetic
+        if (
+            self.action_type == "continuous"
+            and type(action) is np.ndarray
+            and action.shape == (2,)
+            and action.dtype.kind == "f"
+        ):
+            a0, a1 = float(action[0]), float(action[1])
+            if math.isfinite(a0) and math.isfinite(a1):
+                s0, s1 = self.physics.speed_range_rpm
+                l0, l1 = self.physics.load_range_nm
+                a0 = min(max(a0, -1.0), 1.0)
+                a1 = min(max(a1, -1.0), 1.0)
+                return s0 + 0.5 * (a0 + 1.0) * (s1 - s0), l0 + 0.5 * (a1 + 1.0) * (l1 - l0)
+        # everything else through the one checker of the single and the vector env
+        # (envs.backend.check_actions), which names what is wrong
         a = check_actions(action, self.action_type, (), len(DISCRETE_ACTIONS))
         if self.action_type == "discrete":
             a = DISCRETE_ACTIONS[int(a)]

@@ -235,16 +235,44 @@ def _hmin_at(a2, hm, u):
 @njit(cache=True)
 def _g_piece(a2, lr, ua, ub, inv_scale, w):
     """integral of c / (rate(c) scale) du over [ua, ub] in log c (GL-8, or GL-3 on
-    intervals under 1e-3 in log c) [h per m]."""
+    intervals under 1e-3 in log c) [h per m]. The piece lies in one node interval (the
+    callers split at the nodes), so the log rate there is one cubic, the 4-point Lagrange
+    interpolant of :func:`_rate_at`: its Newton form is built once and evaluated at every
+    quadrature point."""
     if ub <= ua:
         return 0.0
-    g = 0.0
     d = ub - ua
     gx = GL3_X if d < 1e-3 else GL_X
     gw = GL3_W if d < 1e-3 else GL_W
+    n = a2.shape[0]
+    g = 0.0
+    if n < 4:
+        for k in range(gx.shape[0]):
+            u = ua + d * gx[k]
+            r = _rate_at(a2, lr, u, w)
+            if r <= 0.0:
+                return math.inf
+            g += gw[k] * math.exp(u) / r
+        return g * d * inv_scale / 3600.0
+    i, _ = _locate(a2, 0.5 * (ua + ub))
+    st = min(max(i - 1, 0), n - 4)
+    x0 = a2[st]
+    x1 = a2[st + 1]
+    x2 = a2[st + 2]
+    x3 = a2[st + 3]
+    f01 = (lr[st + 1] - lr[st]) / (x1 - x0)
+    f12 = (lr[st + 2] - lr[st + 1]) / (x2 - x1)
+    f23 = (lr[st + 3] - lr[st + 2]) / (x3 - x2)
+    f012 = (f12 - f01) / (x2 - x0)
+    f123 = (f23 - f12) / (x3 - x1)
+    f0123 = (f123 - f012) / (x3 - x0)
+    lo = a2[0]
+    hi = a2[n - 1]
     for k in range(gx.shape[0]):
         u = ua + d * gx[k]
-        r = _rate_at(a2, lr, u, w)
+        x = min(max(u, lo), hi)
+        v = lr[st] + (x - x0) * (f01 + (x - x1) * (f012 + (x - x2) * f0123))
+        r = math.exp(v) - RATE_EPS
         if r <= 0.0:
             return math.inf
         g += gw[k] * math.exp(u) / r
