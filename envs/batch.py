@@ -28,6 +28,49 @@ N_UNIFORMS = 7
 FAILURE_NAMES = (None,) + D.EVENTS
 
 
+def unit_constants(physics, layers, radius, length, k_table, h_table_hv, c0, viscosity,
+                   roughness, wear_multiplier, stochastic):  # fmt: skip
+    """Rows of the per-unit constants ``U`` of :func:`envs.degradation.degradation_step`
+    (columns ``envs.degradation.U_*``) for units of initial clearances ``c0`` [m] and wear
+    multipliers ``wear_multiplier`` (arrays of one length; the rest shared): the layers'
+    rate scales, the clearances of the four events (the conformal scar's wear-through
+    depths and the service limit), the film-collapse h_min and the health index's span.
+    Shared by :class:`UnitBatch` and :class:`agents.prognostics.progpy_model.BearingWearModel`."""
+    c0 = np.atleast_1d(np.asarray(c0, dtype=np.float64))
+    mult = np.broadcast_to(np.asarray(wear_multiplier, dtype=np.float64), c0.shape)
+    n = c0.shape[0]
+    ph = physics
+    area = 2.0 * math.pi * radius * length
+    terminal = [e in ph.terminal_events for e in D.EVENTS]
+    nb = len(layers) - 1
+    U = np.zeros((n, D.U_WIDTH))
+    U[:, D.U_MU] = viscosity
+    U[:, D.U_LOGSIG] = math.log(roughness)
+    U[:, D.U_C0] = c0
+    U[:, D.U_HCRIT] = ph.film_collapse_ratio * roughness
+    U[:, D.U_STOCH] = 1.0 if stochastic else 0.0
+    U[:, D.U_MULT] = mult
+    U[:, D.U_NB] = nb
+    base = ph.wear_coefficient / k_table * mult * ph.wear_acceleration
+    depth = 0.0
+    ce = np.zeros((n, 4))
+    for k, layer in enumerate(layers):
+        U[:, D.U_SCALE + k] = base * h_table_hv / layer.hardness_hv
+        depth += layer.thickness
+        cl = c0 + np.array([D.scar_volume(depth, c, radius, length) for c in c0]) / area
+        if k < nb:
+            U[:, D.U_BREAK + k] = np.log(cl)
+        ce[:, D.EVENTS.index(f"{layer.name}_wear_through")] = cl
+    ce[:, D.EVENTS.index("clearance_limit")] = ph.clearance_limit_ratio * c0
+    U[:, D.U_CEV : D.U_CEV + 4] = ce
+    first = np.full(n, math.inf)
+    for e in range(4):
+        if terminal[e] and e != 2:
+            first = np.where(ce[:, e] > 0, np.minimum(first, ce[:, e]), first)
+    U[:, D.U_CFIRST] = first - c0
+    return U
+
+
 class UnitBatch:
     """N units' degradation state (see the module docstring).
 
@@ -120,30 +163,13 @@ class UnitBatch:
     # ------------------------------------------------------------------ units
     def set_unit(self, i, unit: UnitParams, hours: float, stochastic: bool):
         """Put a new unit into slot ``i`` (checks it lies inside the table's box)."""
-        ph = self.physics
         self.table.check_unit(unit)
         c0 = unit.clearance0
-        row = np.zeros(D.U_WIDTH)
-        row[D.U_MU] = unit.viscosity
-        row[D.U_LOGSIG] = math.log(unit.roughness)
-        row[D.U_C0] = c0
-        row[D.U_HCRIT] = ph.film_collapse_ratio * unit.roughness
-        row[D.U_STOCH] = 1.0 if stochastic else 0.0
-        row[D.U_MULT] = unit.wear_multiplier
-        nb = len(self.layers) - 1
-        row[D.U_NB] = nb
-        base = ph.wear_coefficient / self.k_table * unit.wear_multiplier * ph.wear_acceleration
-        depth = 0.0
-        ce = np.zeros(4)
-        for k, layer in enumerate(self.layers):
-            row[D.U_SCALE + k] = base * self.h_table / layer.hardness_hv
-            depth += layer.thickness
-            cl = c0 + D.scar_volume(depth, c0, self.R, self.L) / self.area
-            if k < nb:
-                row[D.U_BREAK + k] = math.log(cl)
-            ce[D.EVENTS.index(f"{layer.name}_wear_through")] = cl
-        ce[D.EVENTS.index("clearance_limit")] = ph.clearance_limit_ratio * c0
-        for e, v in enumerate(ce):
+        row = unit_constants(
+            self.physics, self.layers, self.R, self.L, self.k_table, self.h_table, c0,
+            unit.viscosity, unit.roughness, unit.wear_multiplier, stochastic,
+        )[0]  # fmt: skip
+        for e, v in enumerate(row[D.U_CEV : D.U_CEV + 4]):
             if v > self._cmax * (1 + 1e-12) and self.terminal[e]:
                 raise ValidationError(
                     f"the {D.EVENTS[e]} limit of this unit, clearance {v * 1e6:.1f} um, lies "
@@ -151,9 +177,6 @@ class UnitBatch:
                     f"{self._cmax * 1e6:.1f} um): lower clearance_limit_ratio or the "
                     "unit's clearance_um"
                 )
-        row[D.U_CEV : D.U_CEV + 4] = ce
-        clim = [ce[e] for e in range(4) if self.terminal[e] and e != 2 and ce[e] > 0]
-        row[D.U_CFIRST] = (min(clim) if clim else math.inf) - c0
         self.U[i] = row
         self.S[i] = (c0, hours, 0.0, 1.0, 0.0)
 
@@ -182,10 +205,3 @@ class UnitBatch:
             cfg, self.terminal, commit, out,
         )  # fmt: skip
         return out
-
-    def multiplier(self, idx):
-        """Wear-coefficient factor m = a (1 + X) now [-] (oil ageing, contamination)."""
-        ph = self.physics
-        h = self.S[idx, D.S_HOURS]
-        age = np.mod(h, ph.oil_drain_h)
-        return (1.0 + ph.oil_ageing * age / ph.oil_drain_h) * (1.0 + self.S[idx, D.S_X])

@@ -142,16 +142,9 @@ def scar_volume(depth, c0, radius, length):
 
 def scar_depth(volume, c0, radius, length):
     """Maximum depth of the conformal scar that holds ``volume`` [m] (inverse of
-    :func:`scar_volume`, by bisection to 1e-12 relative)."""
+    :func:`scar_volume`; :func:`scar_depth_kernel` per element)."""
     v = np.atleast_1d(np.asarray(volume, dtype=float))
-    lo = np.zeros_like(v)
-    hi = np.maximum(2.0 * c0, v / (2 * math.pi * radius * length) + c0) * 1.0001 + 1e-12
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        big = scar_volume(mid, c0, radius, length) > v
-        hi = np.where(big, mid, hi)
-        lo = np.where(big, lo, mid)
-    out = 0.5 * (lo + hi)
+    out = np.array([scar_depth_kernel(float(x), c0, radius, length) for x in v])
     return out if np.ndim(volume) else float(out[0])
 
 
@@ -708,9 +701,7 @@ def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, u
         u_first, mode = _first_event(a2, hm, u_now, umax, cev, hcrit, terminal)
         # G only as far as it is needed: the nodes up to the first event
         _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum)
-        g_first = (
-            _g_to(a2, lr, u_now, u_first, gcum, br, sc, area, w) if mode >= 0 else math.inf
-        )
+        g_first = _g_to(a2, lr, u_now, u_first, gcum, br, sc, area, w) if mode >= 0 else math.inf
         nev = 0
         if stochastic and dt > 0.0:
             mean_n = rate_per_h * dt

@@ -70,9 +70,10 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         "pip install 'bigend-gym[progpy]'"
     ) from exc
 
+from envs import degradation as D
 from envs.backend import UNIT_RANGES, EnvPhysics, UnitParams
 from envs.batch import FAILURE_NAMES
-from envs.degradation import EVENTS, SHELLS, scar_volume
+from envs.degradation import EVENTS, SHELLS
 from simulator._validation import check_range
 from simulator.vibration.features import FEATURE_NAMES
 
@@ -237,48 +238,23 @@ class BearingWearModel(PrognosticsModel):
         return m
 
     # ------------------------------------------------------------------ unit arrays
-    def _unit_arrays(self, c0, mult):
-        """Event clearances (N, 4), layer breaks (N, B), rate scales (N, B + 1) and the
-        film-collapse h_min (N,) as :meth:`envs.batch.UnitBatch.set_unit` builds them."""
-        ph = self.physics
-        n = c0.shape[0]
-        nb = len(self.layers) - 1
-        base = ph.wear_coefficient / self.k_table * mult * ph.wear_acceleration
-        ce = np.zeros((n, 4))
-        breaks = np.zeros((n, nb))
-        scales = np.ones((n, nb + 1))
-        depth = 0.0
-        for k, layer in enumerate(self.layers):
-            scales[:, k] = base * self.h_table / layer.hardness_hv
-            depth += layer.thickness
-            vol = np.array([scar_volume(depth, c, self.R, self.L) for c in c0])
-            cl = c0 + vol / self.area
-            if k < nb:
-                breaks[:, k] = np.log(cl)
-            ce[:, EVENTS.index(f"{layer.name}_wear_through")] = cl
-        ce[:, EVENTS.index("clearance_limit")] = ph.clearance_limit_ratio * c0
-        hcrit = np.full(n, ph.film_collapse_ratio * self.parameters["roughness"])
-        return ce, breaks, scales, hcrit
+    def _unit_constants(self, c0, mult):
+        """Rows of the kernel's per-unit constants for these particles
+        (:func:`envs.batch.unit_constants`, as the env builds them)."""
+        from envs.batch import unit_constants
+
+        return unit_constants(
+            self.physics, self.layers, self.R, self.L, self.k_table, self.h_table, c0,
+            float(self.parameters["viscosity"]), float(self.parameters["roughness"]), mult,
+            False,
+        )  # fmt: skip
 
     def _kernel(self, c, c0, mult, xc, hours, speed, load, dt):
-        from envs import degradation as D
-
         n = c.shape[0]
-        ce, br, sc, hcrit = self._unit_arrays(c0, mult)
         a0, a1, a2, a3 = self._ax
         ph = self.physics
-        nb = br.shape[1]
-        U = np.zeros((n, D.U_WIDTH))
-        U[:, D.U_MU] = float(self.parameters["viscosity"])
-        U[:, D.U_LOGSIG] = math.log(self.parameters["roughness"])
-        U[:, D.U_C0] = c0
-        U[:, D.U_HCRIT] = hcrit
-        U[:, D.U_CEV : D.U_CEV + 4] = ce
+        U = self._unit_constants(c0, mult)
         U[:, D.U_CFIRST] = math.inf  # the health index is computed here, not by the kernel
-        U[:, D.U_NB] = nb
-        U[:, D.U_BREAK : D.U_BREAK + nb] = br
-        U[:, D.U_SCALE : D.U_SCALE + nb + 1] = sc
-        U[:, D.U_MULT] = mult
         lo, hi = self._clim
         S = np.zeros((n, 5))
         S[:, D.S_C] = np.clip(c, lo, hi)
@@ -373,7 +349,8 @@ class BearingWearModel(PrognosticsModel):
     def event_state(self, x):
         """1 for a new bearing, 0 at the event (module docstring)."""
         c, c0, mult = _rows(x, ("clearance", "clearance0", "wear_multiplier"))
-        ce, _, _, hcrit = self._unit_arrays(c0, mult)
+        U = self._unit_constants(c0, mult)
+        ce, hcrit = U[:, D.U_CEV : D.U_CEV + 4], U[:, D.U_HCRIT]
         res = {}
         for e in self.events[:-1]:
             k = EVENTS.index(e)
@@ -387,7 +364,8 @@ class BearingWearModel(PrognosticsModel):
     def threshold_met(self, x):
         """Whether each event has occurred (module docstring)."""
         c, c0, mult = _rows(x, ("clearance", "clearance0", "wear_multiplier"))
-        ce, _, _, hcrit = self._unit_arrays(c0, mult)
+        U = self._unit_constants(c0, mult)
+        ce, hcrit = U[:, D.U_CEV : D.U_CEV + 4], U[:, D.U_HCRIT]
         res = {}
         for e in self.events[:-1]:
             k = EVENTS.index(e)
