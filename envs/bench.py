@@ -132,9 +132,11 @@ def bench_env(quick: bool = False) -> dict:
     )
     import numba
 
-    from envs.vector import start_threads
+    from envs import vector
 
-    out["threads_wait_passive"] = start_threads()
+    out["threads_wait_passive"] = vector.start_threads()
+    # the short spin before an idle thread sleeps, where start_threads set it
+    out["gomp_spin_count"] = vector.SPIN_COUNT if vector._SET_PASSIVE else None
     out["numba_threads"] = numba.get_num_threads()
     out["numba_threading_layer"] = numba.threading_layer()
     return out

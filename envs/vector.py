@@ -133,7 +133,8 @@ def start_threads() -> bool:
     So where the layer has not started yet, no OpenMP runtime is loaded and
     ``OMP_WAIT_POLICY`` is not set, it is set to ``passive`` while the layer starts
     (GNU OpenMP reads it when loaded) and removed again, so that child processes and
-    anything reading the environment later see it as it was. Threads wait passively if
+    anything reading the environment later see it as it was; ``GOMP_SPINCOUNT`` likewise
+    (unless set) to :data:`SPIN_COUNT`, a short spin before an idle thread sleeps. Threads wait passively if
     that happened, if ``OMP_WAIT_POLICY`` is ``passive`` anyway, or if the layer is not
     ``omp`` (``workqueue`` and ``tbb`` block when idle). A runtime loaded before (torch
     imported first) keeps the policy it was loaded with: then threads are passive only
@@ -144,17 +145,32 @@ def start_threads() -> bool:
 
     policy = os.environ.get("OMP_WAIT_POLICY")
     if not getattr(npar, "_is_initialized", False) and policy is None and not _gomp_loaded():
+        spin = "GOMP_SPINCOUNT" not in os.environ
         os.environ["OMP_WAIT_POLICY"] = "passive"
+        if spin:
+            os.environ["GOMP_SPINCOUNT"] = str(SPIN_COUNT)
         try:
             numba.get_num_threads()  # launches the threading layer
             _SET_PASSIVE = True
         finally:
             os.environ.pop("OMP_WAIT_POLICY", None)
+            if spin:
+                os.environ.pop("GOMP_SPINCOUNT", None)
     else:
         numba.get_num_threads()
     layer = numba.threading_layer()
     return layer != "omp" or _SET_PASSIVE or (policy or "").lower() == "passive"
 
+
+#: Spins of an idle GNU OpenMP thread before it sleeps, set by :func:`start_threads`
+#: (libgomp's ``GOMP_SPINCOUNT``; it estimates 100,000 spins per ms, so about 50 us;
+#: its own defaults: 0 when passive, 300,000 when not set, about 3 ms). Purely passive
+#: threads sleep after each parallel region and are woken through the kernel at the next
+#: one, which on the 2-core VM cost about 80 us of a 64-env step's 230 us; a 50 us spin
+#: outlasts the Python between two steps (about 30 us), so a stepping loop keeps its
+#: threads awake, while a thread whose process does something else spins at most 50 us
+#: per step (see :class:`BearingWearVectorEnv` for the measurements).
+SPIN_COUNT = 5000
 
 #: Whether :func:`start_threads` started numba's threading layer with passive waiting.
 _SET_PASSIVE = False
@@ -188,7 +204,12 @@ class BearingWearVectorEnv(VectorEnv):
     threads with passive waiting 232,000-312,000 (main's ``parallel=True``, whose OpenMP
     threads spin when idle: 16,000-31,000). Earlier, at load 3, the same threads with
     OpenMP's default (spinning) wait reached 530,000-550,000, and 50,000-140,000 minutes
-    later: spinning is a gamble on a shared host, passive waiting is not. A process that
+    later: spinning is a gamble on a shared host, passive waiting is not. Since then the
+    threads spin for :data:`SPIN_COUNT` (about 50 us) before they sleep: quiet host, best
+    of three interleaved runs, 580,000 steps/s against 338,000 for passive waiting alone
+    (serial 238,000 both); with two ``yes`` jobs holding both cores, 185,000-239,000
+    against 135,000-318,000 (serial 148,000-183,000 and 151,000-228,000): no collapse.
+    A process that
     already runs one busy thread per core (Dask workers, one env each) should pass
     ``parallel=False``; so should one that forks after the first parallel step (GNU
     OpenMP is not fork-safe).
