@@ -87,8 +87,13 @@ class SurrogateGrid:
     """Axes of the response table (SI units: rpm, N m, m, Pa s, m) and the feature bank's
     size: ``n_structures`` sampled structures (plus the nominal one) x ``n_windows``."""
 
-    speed_rpm: tuple = (1500.0, 1625.0, 1750.0, 1875.0, 2000.0, 2125.0, 2250.0, 2625.0, 3000.0)
-    load_nm: tuple = (50.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0)
+    # 1562.5 rpm and 55 N m: in the first speed and load intervals three film-minimum
+    # branches meet (shell angles about 137, 330 and 355 deg), and without these nodes the
+    # h_min interpolant read up to 5 % low there (docs/surrogate.md)
+    speed_rpm: tuple = (
+        1500.0, 1562.5, 1625.0, 1750.0, 1875.0, 2000.0, 2125.0, 2250.0, 2625.0, 3000.0
+    )  # fmt: skip
+    load_nm: tuple = (50.0, 55.0, 60.0, 70.0, 80.0, 90.0, 100.0, 110.0)
     clearance: tuple = tuple(float(v) for v in np.geomspace(85e-6, 470e-6, 17))
     viscosity: tuple = (0.008, 0.0103, 0.0127, 0.015)
     # the roughness axis costs no simulation (the wear law is re-evaluated on each node's

@@ -991,20 +991,16 @@ def _axis_text(v, scale, fmt):
 @key("surrogate.grid_table", "code")
 def _grid_table(ctx):
     """The table of the response-table grids (``envs.surrogate.GRIDS``)."""
-    import numpy as np
-
     from envs.surrogate import GRIDS
 
     g = GRIDS["default"]
-    sp = np.asarray(g.speed_rpm)
-    d = np.diff(sp)
-    k = int(np.argmax(d != d[0])) if np.any(d != d[0]) else d.size  # first uneven step
-    speed = f"{sp.size} nodes, {sp[0]:.0f}-{sp[-1]:.0f}"
-    if k < d.size:
-        speed += f" ({d[0]:.0f} rpm apart up to {sp[k]:.0f})"
+
+    def listed(ax):  # uneven axes: every node
+        return f"{len(ax)}: " + ", ".join(f"{v:g}" for v in ax)
+
     row = [
-        speed,
-        _axis_text(g.load_nm, 1, "{:.0f}"),
+        listed(g.speed_rpm),
+        listed(g.load_nm),
         _axis_text(g.clearance, 1e6, "{:.0f}"),
         _axis_text(g.viscosity, 1, "{:g}"),
         _axis_text(g.roughness, 1e6, "{:.2f}"),

@@ -18,6 +18,11 @@ The one documented command (about 30 minutes on a shared 2-core machine)::
    validation units for the regressors) and scored by the unit-weighted RMSE of the capped
    RUL on the validation units (:func:`agents.prognostics.evaluate.unit_weighted_rmse`, the
    expected headline error); the best of each method is saved as a run;
+3b. the seed study: the chosen MLP and sequence configurations trained again at
+   ``--train-seeds`` - 1 more seeds (default 5 in all; same units, same early stopping),
+   each evaluated as in step 4 without ProgPy (``seeds.json``); the transfer check compares
+   the mean RMSEs over the seeds, since one seed's full/surrogate ratio moves by about 0.2
+   between seeds (1.11 and 1.32 for two tables that differ in one corner);
 4. ``bigend evaluate-rul --progpy``: the runs (``constant``, ``health-index``, ``mlp``,
    ``sequence``) and the ProgPy baseline on the surrogate test units and on EVERY unit of the
    full-fidelity dataset (``--units all``: the models never see full-fidelity data), scored
@@ -82,6 +87,10 @@ for _grid in GRIDS.values():  # every learned method on the same healthy baselin
 #: a unit runs about 250 steps on average (470 over the whole range), which keeps the
 #: full-fidelity dataset affordable. Loads span the env's whole range.
 SPEED_RANGE_RPM = (2250.0, 3000.0)
+
+#: The learned regressors whose training seed is varied (the health index, the constant
+#: and ProgPy are deterministic given the data).
+SEED_METHODS = ("mlp", "sequence")
 
 #: Shared training settings of the regressors (sequence windows: every 4th training step).
 TRAIN = {"batch_size": 256, "patience": 6}
@@ -153,6 +162,41 @@ def _tune(ds, cap, max_epochs, seed, work):
     return dirs, record
 
 
+def _retrain(ds, cap, max_epochs, tuning, seeds, work):
+    """The learned regressors' chosen configurations (``tuning``) trained again at each
+    of ``seeds`` (same units, same early stopping; only the seed differs), saved as
+    ``work/seeds/run-<method>-seed<k>``; returns {seed: [run dirs]}."""
+    from agents.prognostics.regressors import RegressorConfig, train_regressor
+
+    cols = list(ds.feature_columns)
+    train, val = list(ds.splits["train"]), list(ds.splits["validation"])
+    out = {}
+    for k in seeds:
+        out[k] = []
+        for method in SEED_METHODS:
+            extra = {"stride": SEQ_STRIDE} if method == "sequence" else {}
+            cfg = RegressorConfig(
+                model=method, max_rul_h=cap, max_epochs=max_epochs, seed=k,
+                **TRAIN, **extra, **tuning[method]["chosen"],
+            )  # fmt: skip
+            m = train_regressor(ds.frame, cols, train, cfg, val_units=val)
+            d = work / "seeds" / f"run-{method}-seed{k}"
+            if d.exists():
+                shutil.rmtree(d)
+            m.save(d)
+            out[k].append(str(d))
+        print(f"[retrain] seed {k} done", flush=True)
+    return out
+
+
+def _seed_table(seed_rows):
+    """{method: {test_data: [rmse per seed]}} from the seed study's rows."""
+    t = {}
+    for r in seed_rows:
+        t.setdefault(r["method"], {}).setdefault(r["test_data"], []).append(r["rmse_h"])
+    return t
+
+
 def _paired(per_unit, a, b, rng):
     """Paired bootstrap over units of RMSE(a) - RMSE(b) and PHM08(a) - PHM08(b) at the
     truncation points (the same units for both)."""
@@ -201,7 +245,9 @@ def _verdict(c, what):
     return "not significantly different (95 % CI contains 0)"
 
 
-def _checks(rows, per_unit, seed):
+def _checks(rows, per_unit, seed, seeds_rmse=None):
+    """The issue's checks; ``seeds_rmse`` ({method: {test_data: [RMSE per training seed]}},
+    the seed study): the transfer check then compares the mean over the seeds."""
     import numpy as np
 
     by = {(r["method"], r["test_data"]): r for r in rows}
@@ -263,7 +309,45 @@ def _checks(rows, per_unit, seed):
             )
         )
     learned = [m for m in ("mlp", "sequence") if (m, "surrogate") in by and (m, "full") in by]
-    if learned:
+    if learned and seeds_rmse:
+        # over the training seeds: the best method by its mean surrogate RMSE, and the
+        # ratio of its mean RMSEs (one seed's ratio moves by about 0.2 between seeds)
+        mean = {m: {td: float(np.mean(v)) for td, v in seeds_rmse[m].items()} for m in learned}
+        best = min(learned, key=lambda m: mean[m]["surrogate"])
+        s, f = mean[best]["surrogate"], mean[best]["full"]
+        per = [b / a for a, b in zip(seeds_rmse[best]["surrogate"], seeds_rmse[best]["full"],
+                                     strict=True)]  # fmt: skip
+        ok = f <= 1.3 * s
+        n = len(per)
+        rec["transfer"] = {
+            "method": best, "n_seeds": n, "surrogate_rmse_h": s, "full_rmse_h": f,
+            "ratio": f / s, "ratio_by_seed": per,
+            "surrogate_rmse_by_seed_h": seeds_rmse[best]["surrogate"],
+            "full_rmse_by_seed_h": seeds_rmse[best]["full"],
+            "mean_rmse_h": mean,
+        }  # fmt: skip
+        out.append(
+            f"* **Check 2** (transfer, best learned model by its mean surrogate RMSE over {n} "
+            f"training seeds: {best}): mean full-fidelity RMSE {f:.0f} h = {f / s:.2f} x the "
+            f"mean surrogate RMSE {s:.0f} h: "
+            + ("within 1.3x." if ok else "**not within 1.3x**.")
+            + " By seed (full / surrogate): "
+            + ", ".join(
+                f"{b:.0f} / {a:.0f} h = {b / a:.2f}"
+                for a, b in zip(seeds_rmse[best]["surrogate"], seeds_rmse[best]["full"],
+                                strict=True)
+            )  # fmt: skip
+            + f" (seed {seed} is the table's)."
+        )
+        for m in learned:
+            v = seeds_rmse[m]
+            out.append(
+                f"* {m} over {len(v['surrogate'])} training seeds: surrogate RMSE "
+                f"{np.mean(v['surrogate']):.0f} h (range {min(v['surrogate']):.0f}-"
+                f"{max(v['surrogate']):.0f}), full {np.mean(v['full']):.0f} h (range "
+                f"{min(v['full']):.0f}-{max(v['full']):.0f})."
+            )
+    elif learned:
         best = min(learned, key=lambda m: by[(m, "surrogate")]["rmse_h"])
         s, f = by[(best, "surrogate")]["rmse_h"], by[(best, "full")]["rmse_h"]
         ok = f <= 1.3 * s
@@ -300,6 +384,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-progpy", action="store_true", help="skip the ProgPy baseline")
+    ap.add_argument(
+        "--train-seeds", type=int, default=5,
+        help="training seeds of the learned regressors for the seed study (1: none)",
+    )  # fmt: skip
     a = ap.parse_args(argv)
     if a.surrogate_units < 300 or a.full_units < 30:  # --full-units 0: surrogate only
         print("note: the issue asks for >= 300 surrogate and >= 30 full units", flush=True)
@@ -337,6 +425,10 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     dirs, tuning = _tune(ds, cap, a.max_epochs, a.seed, work)
     times["tuning_s"] = time.perf_counter() - t0
+    extra_seeds = list(range(a.seed + 1, a.seed + max(1, a.train_seeds)))
+    t0 = time.perf_counter()
+    seed_runs = _retrain(ds, cap, a.max_epochs, tuning, extra_seeds, work)
+    times["retrain_seeds_s"] = time.perf_counter() - t0
     del ds
     runs = [str(dirs[m]) for m in ("constant", "health-index", "mlp", "sequence")]
     rows, per_unit = [], {}
@@ -357,13 +449,36 @@ def main(argv=None) -> int:
         pu = pd.read_csv(ev / "per_unit.csv")
         pu.attrs["step_hours"] = got[0]["step_hours"]
         per_unit[fid] = pu
+    # the seed study: the same evaluation (no ProgPy) of the runs retrained at other seeds
+    seed_rows = [
+        {"method": r["method"], "test_data": r["test_data"], "seed": a.seed,
+         "rmse_h": r["rmse_h"]}
+        for r in rows if r["method"] in SEED_METHODS
+    ]  # fmt: skip
+    t0 = time.perf_counter()
+    for k, runs_k in seed_runs.items():
+        for fid, d in data.items():
+            ev = work / "seeds" / f"eval-{fid}-seed{k}"
+            _run(
+                ["evaluate-rul", "--data", str(d), "--runs", *runs_k, "--out", str(ev),
+                 "--max-rul-h", repr(cap), "--seed", str(a.seed),
+                 "--units", "test" if fid == "surrogate" else "all"],
+                f"evaluate {fid} seed {k}",
+            )  # fmt: skip
+            for r in json.loads((ev / "metrics.json").read_text()):
+                seed_rows.append(
+                    {"method": r["method"], "test_data": fid, "seed": k, "rmse_h": r["rmse_h"]}
+                )
+    times["evaluate_seeds_s"] = time.perf_counter() - t0
+    seeds_rmse = _seed_table(sorted(seed_rows, key=lambda r: r["seed"]))
     from agents.prognostics.evaluate import write_table
     from simulator.io import atomic_write_text, write_json
 
+    write_json(out / "seeds.json", seed_rows)
     for r in rows:
         r.pop("run", None)
     write_table(rows, out)
-    check_lines, check_rec = _checks(rows, per_unit, a.seed)
+    check_lines, check_rec = _checks(rows, per_unit, a.seed, seeds_rmse if extra_seeds else None)
     write_json(out / "checks.json", check_rec)
     write_json(out / "tuning.json", {"cap_h": cap, "cap_quantile": a.cap_quantile, **tuning})
     wall = time.perf_counter() - t_start

@@ -5,11 +5,12 @@ assert, written to a result file (``docs/surrogate.md`` quotes it).
   roughness, then roughness uniform over the env's range): the cross-validated AUC of a
   logistic regression separating surrogate from full feature vectors, the same for the
   issue's old model (independent Gaussian per feature), and h_min's relative error;
-* **default grid, off the nodes** (20 random states x 32 windows, seed 11: the slow test's
-  draw): AUC, the old model's AUC, each feature's median difference in units of the full
+* **default grid, off the nodes** (six draws of 20 random states x 32 windows,
+  :data:`OFF_NODE_SEEDS`, the fast test's): each draw's AUC and their mean, the pooled
+  AUC and the old model's, each feature's pooled median difference in units of the full
   fidelity's seed-to-seed spread, h_min's relative error;
-* **h_min off the nodes** on the default grid at two more sets of random states (cycle
-  only, seeds 777 and 2027, 100 states each);
+* **h_min off the nodes** on the default grid at three more sets of random states (cycle
+  only, seeds 123, 777 and 2027, 100 states each);
 * **roughness** (is the bank's missing roughness axis the cause of the coarse AUC?): the
   coarse-node AUC on the same states and windows with the full fidelity at each state's
   roughness and forced to the table's nominal one; the full fidelity's own features and
@@ -33,8 +34,13 @@ import platform
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+
+# the machinery lives in tests/envs/_two_sample.py (shared with the tests): the repository
+# root on the path, so that the documented command works from any shell
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def hmin_errors(table, n, seed):
@@ -47,6 +53,8 @@ def hmin_errors(table, n, seed):
 
 #: State seeds of the coarse-node AUC's spread (20 node states each).
 AUC_SEEDS = (5, 6, 7, 8, 9, 10)
+#: State seeds of the default grid's off-node check (the fast test's six draws).
+OFF_NODE_SEEDS = (11, 12, 13, 14, 15, 16)
 #: The wider bank of the comparison: the coarse grid with this many sampled structures.
 WIDE_STRUCTURES = 16
 
@@ -119,18 +127,35 @@ def run():
         },
         "hmin_um": rs["hmin_um"].tolist(),
     }
-    r = T.compare(default, n_states=20, n_windows=32, seed=11)
+    r = T.compare(default, n_states=20, n_windows=32, seed=OFF_NODE_SEEDS)
     z = np.abs(r["median_surrogate"] - r["median_full"]) / (np.sqrt(2) * r["median_spread"])
+    by = [r["auc_by_draw"][s] for s in OFF_NODE_SEEDS]
     out["default_off_nodes"] = {
-        "auc": r["auc"],
-        "auc_gaussian": r["auc_gaussian"],
+        "seeds": list(OFF_NODE_SEEDS),
+        "auc": float(np.mean(by)),
+        "auc_se": float(np.std(by, ddof=1) / np.sqrt(len(by))),
+        "auc_by_seed": {str(s): a for s, a in zip(OFF_NODE_SEEDS, by, strict=True)},
+        "auc_pooled": r["auc"],
+        "auc_gaussian_pooled": r["auc_gaussian"],
         "median_z_max": float(z.max()),
         "median_z_max_feature": r["names"][int(np.argmax(z))],
         "hmin_rel_err": _stats(r["hmin_rel_err"]),
     }
     out["default_hmin_off_nodes"] = {
-        str(seed): _stats(hmin_errors(default, 100, seed)) for seed in (777, 2027)
+        str(seed): _stats(hmin_errors(default, 100, seed)) for seed in (123, 777, 2027)
     }
+    interp = {}
+    for name, n, seed, vmax in (("uniform", 120, 2027, None), ("below_1625_rpm", 80, 99, 1625.0)):
+        sts, e = T.hmin_interp_errors(default, n, seed, vmax)
+        k = int(np.argmax(np.abs(e)))
+        interp[name] = {
+            "n_states": n,
+            "seed": seed,
+            **_stats(np.abs(e)),
+            "worst": {"error": float(e[k]), **{q: sts[k][q] for q in
+                      ("speed", "load", "clearance", "viscosity")}},
+        }  # fmt: skip
+    out["default_hmin_interpolation"] = interp
     out["wall_s"] = time.perf_counter() - t0
     return out
 
@@ -158,10 +183,19 @@ def _markdown(r):
         f"| coarse, the same states, full at the unit's roughness | {cu['auc']:.3f} | "
         f"{cu['auc_gaussian']:.3f} | {pct(cu['hmin_rel_err']['max'])} "
         f"({pct(cu['hmin_rel_err']['median'])}) |",
-        f"| default, 20 off-node states (seed 11) | {d['auc']:.3f} | {d['auc_gaussian']:.3f} | "
-        f"{pct(d['hmin_rel_err']['max'])} ({pct(d['hmin_rel_err']['median'])}) |",
+        f"| default, 20 off-node states, mean of six draws (seeds "
+        f"{', '.join(map(str, d['seeds']))}; SE {d['auc_se']:.3f}) | {d['auc']:.3f} | | "
+        f"{pct(d['hmin_rel_err']['max'])} ({pct(d['hmin_rel_err']['median'])}) over the "
+        f"{20 * len(d['seeds'])} |",
+        f"| default, the six draws pooled (120 states) | {d['auc_pooled']:.3f} | "
+        f"{d['auc_gaussian_pooled']:.3f} | |",
         "",
-        f"Default grid, per-feature medians: largest difference {d['median_z_max']:.2f} "
+        "Default grid, AUC by draw: "
+        + ", ".join(f"{k} {v:.3f}" for k, v in d["auc_by_seed"].items())
+        + ".",
+        "",
+        f"Default grid, per-feature medians (120 states pooled): largest difference "
+        f"{d['median_z_max']:.2f} "
         f"times the spread of the difference of two independent medians "
         f"(`{d['median_z_max_feature']}`; the test's bound is 3).",
         "",
@@ -172,6 +206,22 @@ def _markdown(r):
     ]
     for seed, s in r["default_hmin_off_nodes"].items():
         rows.append(f"| {seed} | {pct(s['max'])} | {pct(s['median'])} | {s['n_over_3pct']} |")
+    rows += [
+        "",
+        "h_min interpolation alone (full fidelity at the table's nominal roughness), default "
+        "grid:",
+        "",
+        "| states | max | median | over 3 % | worst state |",
+        "|---|---|---|---|---|",
+    ]
+    for name, v in r["default_hmin_interpolation"].items():
+        w = v["worst"]
+        rows.append(
+            f"| {v['n_states']} {name.replace('_', ' ')} (seed {v['seed']}) | {pct(v['max'])} "
+            f"| {pct(v['median'])} | {v['n_over_3pct']} | {w['speed']:.0f} rpm, "
+            f"{w['load']:.1f} N m, {w['clearance'] * 1e6:.0f} um, {w['viscosity'] * 1e3:.1f} "
+            f"mPa s: {100 * w['error']:+.1f} % |"
+        )
     sp = r["coarse_nodes_auc_over_seeds"]
     rows += [
         "",

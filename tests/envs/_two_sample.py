@@ -183,21 +183,31 @@ def median_spread(full_by_state, n_boot=400, seed=0):
 
 
 def compare(table, n_states=20, n_windows=32, seed=11):
-    """Everything the fidelity tests assert, at ``n_states`` random states."""
-    states = random_states(n_states, seed)
-    full, sur, gau, h_full, h_sur = [], [], [], [], []
-    for i, st in enumerate(states):
-        f, h = full_sample(st, n_windows, [seed, i, 0])
-        full.append(f)
-        h_full.append(h)
-        s, hs = surrogate_sample(table, st, n_windows, [seed, i, 1])
-        sur.append(s)
-        h_sur.append(hs)
-        gau.append(gaussian_sample(table, st, n_windows, [seed, i, 2]))
+    """Everything the fidelity tests assert, at ``n_states`` random states (one draw,
+    ``seed``; a sequence of seeds: one draw per seed, pooled)."""
+    seeds = (seed,) if np.ndim(seed) == 0 else tuple(seed)
+    full, sur, gau, h_full, h_sur, draw = [], [], [], [], [], []
+    for sd in seeds:
+        for i, st in enumerate(random_states(n_states, sd)):
+            f, h = full_sample(st, n_windows, [sd, i, 0])
+            full.append(f)
+            h_full.append(h)
+            s, hs = surrogate_sample(table, st, n_windows, [sd, i, 1])
+            sur.append(s)
+            h_sur.append(hs)
+            gau.append(gaussian_sample(table, st, n_windows, [sd, i, 2]))
+            draw.append(sd)
     F, S, G = np.vstack(full), np.vstack(sur), np.vstack(gau)
-    groups = np.repeat(np.arange(n_states), n_windows)
+    draw = np.array(draw)
+    groups = np.repeat(np.arange(len(full)), n_windows)
+    by_draw = {}
+    for sd in seeds:
+        k = np.flatnonzero(draw == sd)
+        rows = np.concatenate([np.arange(j * n_windows, (j + 1) * n_windows) for j in k])
+        by_draw[sd] = cv_auc(F[rows], S[rows], groups[rows])
     return {
         "auc": cv_auc(F, S, groups),
+        "auc_by_draw": by_draw,
         "auc_gaussian": cv_auc(F, G, groups),
         "median_full": np.median(to_space(F), axis=0),
         "median_surrogate": np.median(to_space(S), axis=0),
@@ -233,6 +243,37 @@ def hmin_errors(table, n, seed, progress=False):
         )  # fmt: skip
         errs.append(abs(sur / full - 1))
     return np.array(errs)
+
+
+def hmin_interp_errors(table, n, seed, speed_max=None):
+    """Signed relative h_min errors ``surrogate / full - 1`` of the interpolation alone:
+    at ``n`` :func:`random_states` (``seed``; with ``speed_max`` [rpm] their speeds
+    redrawn uniform in [1500, speed_max] from ``seed + 1``), the full fidelity's cycle at
+    the table's nominal roughness (the middle of its roughness axis, at which its h_min
+    was simulated), so the unit's roughness takes no part. Returns (states, errors)."""
+    from simulator.dynamics.cycle import simulate
+    from simulator.params import OperatingPoint
+
+    g = table.grid
+    rough = g.roughness[len(g.roughness) // 2]
+    states = random_states(n, seed)
+    if speed_max is not None:
+        rng = np.random.default_rng(seed + 1)
+        for st in states:
+            st["speed"] = float(rng.uniform(1500.0, speed_max))
+    errs = []
+    for st in states:
+        unit = UnitParams(100e-6, st["viscosity"], rough, 1.0, st["structure_seed"])
+        res = simulate(
+            OperatingPoint(st["speed"], st["load"]), unit_params_to_sim(unit, st["clearance"])
+        )
+        full = min(float(res.hmin.min()), res.h_min_fine)
+        sur = float(
+            table.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
+                        [rough])["hmin"][0]
+        )  # fmt: skip
+        errs.append(sur / full - 1)
+    return states, np.array(errs)
 
 
 def roughness_sensitivity(

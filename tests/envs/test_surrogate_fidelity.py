@@ -109,17 +109,36 @@ def test_the_coarse_bank_is_indistinguishable_from_the_full_pipeline_at_the_node
     assert auc <= 0.60, auc
 
 
-@pytest.mark.slow
+#: State seeds of the default grid's off-node check (six independent draws of 20 states).
+OFF_NODE_SEEDS = (11, 12, 13, 14, 15, 16)
+
+
 def test_default_grid_off_the_nodes_two_sample_medians_and_hmin():
-    """The issue's check on the default grid at 20 random off-node states x 32 windows:
-    AUC <= 0.60; every feature's pooled median within 3 standard deviations of the
-    difference of two independent medians, each with the full fidelity's seed-to-seed
-    spread (a bootstrap over the states, :func:`_two_sample.median_spread`); h_min within
-    3 % of full at every state."""
+    """The issue's check on the shipped default grid (no build: fast) at random off-node
+    states x 32 windows, six independent draws of 20 states (:data:`OFF_NODE_SEEDS`):
+
+    * AUC <= 0.60 (the issue's bound, on the issue's draw of 20 states) for the mean of
+      the six draws' AUCs. One draw spreads by about 0.1 (0.39-0.69 here), so one draw
+      alone would test the draw, not the surrogate; the mean's standard error is about
+      0.1 / sqrt(6) = 0.04. The six draws pooled (120 states) give the classifier six
+      times the data, and it separates a little better (0.62 measured; stated in
+      docs/surrogate.md); pooled it must stay below the issue's old model (independent
+      Gaussian per feature, 0.74) on the same states;
+    * every feature's pooled median within 3 standard deviations of the difference of two
+      independent medians, each with the full fidelity's seed-to-seed spread (a bootstrap
+      over the 120 states, :func:`_two_sample.median_spread`): for no bias about N(0, 1)
+      per feature, so one of the 26 passes 3 by chance with probability 0.07;
+    * h_min within 3 % of full at every one of the 120 states (the issue's bound; the
+      unit's roughness alone moves it by up to about 2.7 %; interpolation, against the
+      full fidelity at the table's roughness, by at most 2.1 % at 120 uniform random
+      states and 3.1 % at the worst of 80 drawn below 1625 rpm, where three film-minimum
+      branches meet: docs/surrogate.md)."""
     tab = ResponseTable.load_or_build(GRIDS["default"], EnvPhysics())
-    r = T.compare(tab, n_states=20, n_windows=32, seed=11)
-    assert r["auc"] <= 0.60, r["auc"]
+    r = T.compare(tab, n_states=20, n_windows=32, seed=OFF_NODE_SEEDS)
+    mean_auc = np.mean(list(r["auc_by_draw"].values()))
+    assert mean_auc <= 0.60, r["auc_by_draw"]
+    assert r["auc"] < r["auc_gaussian"], (r["auc"], r["auc_gaussian"])
     z = np.abs(r["median_surrogate"] - r["median_full"]) / (np.sqrt(2) * r["median_spread"])
     bad = [(n, round(float(v), 2)) for n, v in zip(r["names"], z, strict=True) if v > 3]
     assert not bad, bad
-    assert np.max(r["hmin_rel_err"]) < 0.03, np.round(r["hmin_rel_err"], 3)
+    assert np.max(r["hmin_rel_err"]) < 0.03, np.round(np.sort(r["hmin_rel_err"])[-3:], 3)

@@ -134,7 +134,7 @@ def test_hmin_is_continuous_along_speed_and_load(table):
 
 
 def test_interpolant_passes_through_every_node(table):
-    """An interpolant reproduces the node values (definition): all 4284 nodes of the
+    """An interpolant reproduces the node values (definition): all 5440 nodes of the
     default table, to rounding (1e-12 relative)."""
     g = table.grid
     idx = list(np.ndindex(g.shape))
@@ -171,13 +171,6 @@ def test_degradation_kernel_film_collapse_uses_the_envs_h_min(table):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="one state of the 100 is 4.0 % low (1509 rpm, 54 N m, 191 um, 0.0107 Pa s): a "
-    "branch switch in the first speed interval and the first load interval, where one "
-    "branch has a single node and the scheme falls back to linear; holding that node "
-    "instead was worse elsewhere (up to 8 %): left to do",
-)
 def test_default_grid_hmin_within_3_percent_of_full_off_the_nodes(table):
     """The issue's bound: h_min within 3 % of the full fidelity's at 100 random off-node
     states (the env's box, drawn after the scheme was fixed; seed 2027) on the default
@@ -187,12 +180,15 @@ def test_default_grid_hmin_within_3_percent_of_full_off_the_nodes(table):
     Why 3 %: film collapse is h_min at half the composite roughness; h_min falls about as
     1 / c with clearance (the table's log-log slope, -0.9 to -1.2), so 3 % in h_min moves
     the collapse clearance by about 3 %, a fraction of one 25 h step's clearance growth
-    near the end of life. The error left has two parts: interpolation (measured at most
-    2.2 % against the table's own pipeline) and the unit's roughness, which the table's
+    near the end of life. The error left has two parts: interpolation (against the full
+    fidelity at the table's roughness: at most 2.1 % at 120 uniform random states, 3.1 %
+    at the worst of 80 below 1625 rpm; ``experiments/surrogate_fidelity.py``) and the
+    unit's roughness, which the table's
     h_min does not follow (it is simulated at the nominal 0.33 um; up to 2.8 % at thin
-    films, measured). Measured: 4.0 % at one state here (the xfail), the next 2.8 %; 1.4 %
-    at the two-sample test's 20 states, 2.7 % and 2.1 % over two other sets of 200 and
-    100 (seeds 123 and 777)."""
+    films, measured). Measured: 2.1 % at most here; 2.8 % at most over the fast
+    two-sample test's 120 states, 2.8 % and 2.1 % over two other sets of 100 (seeds 123
+    and 777). Before the grid's nodes at 1562.5 rpm and 55 N m, one state here was 4.0 %
+    low (1509 rpm, 54 N m)."""
     from tests.envs._two_sample import hmin_errors
 
     errs = hmin_errors(table, 100, 2027)
