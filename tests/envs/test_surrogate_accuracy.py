@@ -1,10 +1,9 @@
-"""The surrogate's wear rate between the table nodes against the full simulator (slow: it
-builds the default table, about 3 minutes on 2 cores)."""
+"""The surrogate's wear rate between the table nodes against the full simulator (the
+shipped default table: about 3 s)."""
 
 import math
 
 import numpy as np
-import pytest
 
 from envs.backend import EnvPhysics
 from envs.surrogate import GRIDS, ResponseTable
@@ -20,15 +19,17 @@ from simulator.params import OperatingPoint, default_preset
 R_FLOOR = math.pi * 0.048 * 0.020 * 3 * 100e-6 / (1000 * 3600.0)  # [m^3/s]
 
 
-@pytest.mark.slow
 def test_surrogate_wear_rate_between_nodes_within_5_percent():
     """80 random points over the whole domain (uniform speed, load and viscosity;
     log-uniform clearance 100-450 um and roughness 0.25-0.45 um; two samples drawn after
     the grid and the interpolation were fixed), none on a node: the default table's
     interpolated wear rate against the full simulator's (the table's own pipeline: cold
     start, rtol 1e-5, arc quadrature), the error judged against max(rate, floor): within
-    5 % everywhere (measured at most 3.0 %; 3.3 % over 320 points), and no bias: median
-    ratio within 1 % of 1 (measured 0.998 and 0.999)."""
+    5 % everywhere (measured at most 3.0 %), and no bias: median ratio within 1 % of 1
+    (measured 0.999). Not everywhere, though: over another 320 points (seeds 1-8, sixth
+    session) one reaches 5.6 % (2008 rpm, 81 N m, 138 um, 8.7 mPa s, 0.26 um: thin
+    viscosity and smooth surfaces, where the rate varies fastest between the nodes), the
+    next 3.3 %, on this table and the one before it alike."""
     tab = ResponseTable.load_or_build(GRIDS["default"], EnvPhysics(), progress=False)
     errors, ratios = [], []
     for seed in (21, 42):

@@ -1,7 +1,7 @@
 """The surrogate's minimum film thickness between the table nodes (``envs._interp``, module
 docstring "Minimum film thickness"): the lower envelope of two branches, the compiled
 kernel against its plain-Python twin, the nodes, the degradation kernel's film-collapse
-clearance, and (slow) the default table against the full simulator off the nodes."""
+clearance, and the default table against the full simulator off the nodes."""
 
 import math
 
@@ -170,7 +170,6 @@ def test_degradation_kernel_film_collapse_uses_the_envs_h_min(table):
         assert abs(h_u / hcrit - 1) < 1e-9, (h_u, hcrit)
 
 
-@pytest.mark.slow
 def test_default_grid_hmin_within_3_percent_of_full_off_the_nodes(table):
     """The issue's bound: h_min within 3 % of the full fidelity's at 100 random off-node
     states (the env's box, drawn after the scheme was fixed; seed 2027) on the default
