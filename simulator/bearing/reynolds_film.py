@@ -36,6 +36,8 @@ __all__ = [
     "REYNOLDS_STEP_DEG",
     "REYNOLDS_EPS_CAP",
     "ReynoldsFilm",
+    "WornBore",
+    "WEAR_DEPTH_MAX_C",
 ]
 
 
@@ -126,12 +128,51 @@ class ReynoldsFilm:
             Nodal pressure [Pa per m/s], index ``j * n_theta + i`` (``j`` from the
             symmetry plane).
         """
-        c, R, dth, nt = self.c, self.R, self.dth, self.n_theta
-        h = c - ex * np.cos(self.theta) - ey * np.sin(self.theta)
-        hf = c - ex * np.cos(self.theta_f) - ey * np.sin(self.theta_f)
+        h = self.c - ex * np.cos(self.theta) - ey * np.sin(self.theta)
+        hf = self.c - ex * np.cos(self.theta_f) - ey * np.sin(self.theta_f)
+        lu = self._factor(h, hf, ex, ey)
+        return lu.solve(self.f_x), lu.solve(self.f_y)
+
+    def bases_worn(self, ex, ey, worn):
+        """:meth:`bases` on a worn bore, and the pressure of the wear wedge.
+
+        With ``h = c - e . n + delta(theta)`` (``delta`` carried by the sleeve) the right
+        side of :func:`~simulator.bearing.reynolds.solve_reynolds` is, with the squeeze
+        velocity ``v_s = de - omega_bar x e`` of Booker's method,
+        ``-12 mu v_s . n + 6 mu (omega_j - omega_b) d delta/d theta``: the wedge of the
+        worn profile is driven by the journal's speed relative to the sleeve that
+        carries it (the ``6 mu (omega_j + omega_b) d delta/d theta`` of the wedge term
+        plus the ``-12 mu omega_b d delta/d theta`` of ``dh/dt``). The operator sees the
+        worn film; the pressure stays affine in ``v_s``: ``p = vx p_x + vy p_y + p_w``.
+
+        Parameters
+        ----------
+        ex, ey : float
+            Journal centre [m].
+        worn : tuple (delta_n, delta_f, w_rel)
+            Wear depth at the nodes ``theta`` and the faces ``theta + dtheta/2`` [m]
+            (global angles at this instant), and ``omega_j - omega_b`` [rad/s].
+
+        Returns
+        -------
+        p_x, p_y, p_w : ndarray (n_theta * n_z/2,)
+            Unit-squeeze pressures [Pa per m/s] and the wear-wedge pressure [Pa].
+        """
+        dn, df, w_rel = worn
+        h = self.c - ex * np.cos(self.theta) - ey * np.sin(self.theta) + dn
+        hf = self.c - ex * np.cos(self.theta_f) - ey * np.sin(self.theta_f) + df
+        lu = self._factor(h, hf, ex, ey)
+        # f = -rhs, as solve_reynolds (face difference of delta at the nodes)
+        rhs_w = 6.0 * self.mu * float(w_rel) * (df - np.roll(df, 1)) / self.dth
+        f_w = np.kron(self.wz, -rhs_w)
+        return lu.solve(self.f_x), lu.solve(self.f_y), lu.solve(f_w)
+
+    def _factor(self, h, hf, ex, ey):
+        """LU factorization of the discrete operator for nodal / face film h, hf [m]."""
+        R, dth, nt = self.R, self.dth, self.n_theta
         if np.any(h <= 0.0) or np.any(hf <= 0.0):
             raise ValueError(
-                f"film thickness h <= 0 somewhere (eps={math.hypot(ex, ey) / c!r}); "
+                f"film thickness h <= 0 somewhere (eps={math.hypot(ex, ey) / self.c!r}); "
                 "the FD film needs h > 0 everywhere"
             )
         af = hf**3 / (R * dth) ** 2  # face i+1/2
@@ -153,12 +194,16 @@ class ReynoldsFilm:
         K = sp.csc_matrix((data, (self._rows, self._cols)), shape=(n, n))
         lu = spla.splu(K)
         self.n_factorizations += 1
-        return lu.solve(self.f_x), lu.solve(self.f_y)
+        return lu
 
     @staticmethod
-    def force(v, p_x, p_y, w_cos, w_sin):
-        """Half-Sommerfeld force on the journal and its velocity Jacobian at v."""
+    def force(v, p_x, p_y, w_cos, w_sin, p_w=None):
+        """Half-Sommerfeld force on the journal at v, its velocity Jacobian ``J`` and the
+        pressurised set; with the wear-wedge pressure ``p_w`` the force is
+        ``J v + G`` and ``G`` (the wedge's part, on the same set) is returned as well."""
         p = v[0] * p_x + v[1] * p_y
+        if p_w is not None:
+            p = p + p_w
         m = p > 0.0
         J = -np.array(
             [
@@ -166,20 +211,30 @@ class ReynoldsFilm:
                 [np.dot(p_x[m], w_sin[m]), np.dot(p_y[m], w_sin[m])],
             ]
         )
-        return J @ v, J, m
+        if p_w is None:
+            return J @ v, J, m
+        G = -np.array([np.dot(p_w[m], w_cos[m]), np.dot(p_w[m], w_sin[m])])
+        return J @ v + G, J, m, G
 
-    def film_force(self, ex, ey, vx, vy):
-        """FD squeeze-film force on the journal at (e, v_s) [N] (half-Sommerfeld)."""
-        p_x, p_y = self.bases(ex, ey)
-        F, _, _ = self.force(np.array([vx, vy]), p_x, p_y, self.w_cos, self.w_sin)
-        return F
+    def film_force(self, ex, ey, vx, vy, worn=None):
+        """FD squeeze-film force on the journal at (e, v_s) [N] (half-Sommerfeld);
+        ``worn`` as :meth:`bases_worn` (None: the round bore)."""
+        v = np.array([vx, vy])
+        if worn is None:
+            p_x, p_y = self.bases(ex, ey)
+            F, _, _ = self.force(v, p_x, p_y, self.w_cos, self.w_sin)
+            return F
+        p_x, p_y, p_w = self.bases_worn(ex, ey, worn)
+        return self.force(v, p_x, p_y, self.w_cos, self.w_sin, p_w)[0]
 
-    def invert(self, ex, ey, Fx, Fy, v0, tol=1e-10, max_iter=50):
+    def invert(self, ex, ey, Fx, Fy, v0, tol=1e-10, max_iter=50, worn=None):
         """Squeeze velocity whose FD film force equals (Fx, Fy) at e.
 
         Newton with the exact (piecewise-constant) Jacobian of the piecewise-linear
         force: ``v <- J(v)^-1 F`` (``J v = F``), converged when the pressurised set
-        repeats (then exact) or the residual is below ``tol`` relative.
+        repeats (then exact) or the residual is below ``tol`` relative. On a worn bore
+        (``worn`` as :meth:`bases_worn`) the force is piecewise affine, ``J v + G``, and
+        the step is ``v <- J^-1 (F - G)``, exact in the same way.
 
         Returns
         -------
@@ -189,21 +244,34 @@ class ReynoldsFilm:
         """
         Ft = np.array([Fx, Fy])
         fn = float(np.hypot(Fx, Fy))
-        if fn == 0.0:
-            return np.zeros(2), 0
-        p_x, p_y = self.bases(ex, ey)
+        if worn is None:
+            if fn == 0.0:
+                return np.zeros(2), 0
+            p_x, p_y = self.bases(ex, ey)
+            p_w = None
+            fs = fn
+        else:
+            p_x, p_y, p_w = self.bases_worn(ex, ey, worn)
+            fs = fn if fn > 0.0 else 1.0  # [N]: an unloaded worn bore still has a wedge
+
+        def ev(v):
+            out = self.force(v, p_x, p_y, self.w_cos, self.w_sin, p_w)
+            if p_w is None:
+                return out[0], out[1], 0.0
+            return out[0], out[1], out[3]
+
         v = np.array(v0, dtype=float)
         vn = float(np.hypot(*v))
         if vn == 0.0 or not np.isfinite(vn):
-            v = -Ft / fn * 1e-3
+            v = -Ft / fs * 1e-3 if fn > 0.0 else np.array([1e-3, 0.0])
             vn = 1e-3
         it = 0
         for it in range(1, max_iter + 1):
-            F, J, m = self.force(v, p_x, p_y, self.w_cos, self.w_sin)
-            if np.hypot(*(Ft - F)) <= tol * fn:
+            F, J, G = ev(v)
+            if np.hypot(*(Ft - F)) <= tol * fs:
                 return v, it
             try:
-                vnew = np.linalg.solve(J, Ft)
+                vnew = np.linalg.solve(J, Ft - G)
             except np.linalg.LinAlgError:
                 break
             dv = vnew - v
@@ -213,20 +281,200 @@ class ReynoldsFilm:
             v = vnew
             vn = float(np.hypot(*v))
             if vn == 0.0:
-                v = -Ft / fn * 1e-6
+                v = -Ft / fs * 1e-6 if fn > 0.0 else np.array([1e-6, 0.0])
                 vn = 1e-6
-        F, _, _ = self.force(v, p_x, p_y, self.w_cos, self.w_sin)
-        if np.hypot(*(Ft - F)) > 1e-6 * fn:
+        F, _, _ = ev(v)
+        if np.hypot(*(Ft - F)) > 1e-6 * fs:
             raise RuntimeError(
                 f"FD mobility inversion did not converge at eps={math.hypot(ex, ey) / self.c:.6f} "
-                f"(residual {np.hypot(*(Ft - F)) / fn:.2e} after {it} iterations)"
+                f"(residual {np.hypot(*(Ft - F)) / fs:.2e} after {it} iterations)"
             )
         return v, it
 
 
-def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
+#: Deepest wear the worn-bore path takes, in units of the unworn clearance [-]: past the
+#: v1 service limit (mean depth 1.5 c) with room for a local scar twice as deep; beyond
+#: it the shell's lining (0.2-0.3 mm) would be worn through at a production clearance.
+WEAR_DEPTH_MAX_C = 4.0
+
+
+class WornBore:
+    """A shell-frame wear profile and its image on the FD grid at each instant.
+
+    The profile is carried by the shell (fixed to the connecting rod); the FD solver's
+    angles are global (engine frame). A shell angle ``psi`` (counter-clockwise from the
+    rod axis pointing at the piston pin, the convention of
+    :attr:`~simulator.dynamics.result.CycleResult.hmin_shell_deg`) is at the global
+    angle ``alpha + psi``, ``alpha`` the direction of that rod axis,
+    ``(-sin phi, -cos phi)`` with ``sin phi = (R sin theta - e_x) / b``
+    (:func:`~simulator.dynamics.result._derive`), so ``d alpha/dt = -phi_dot = omega_b``.
+
+    Parameters
+    ----------
+    depth : ndarray (n_shell,)
+        Wear depth at the shell angles ``360 k / n_shell`` deg [m]; linear in between
+        (periodic).
+    film : ReynoldsFilm
+        The FD film (grid and unworn clearance ``c``).
+    crank_r, rod_b : float
+        Crank radius and rod length [m] (the rod angle).
+    """
+
+    def __init__(self, depth, film, crank_r, rod_b):
+        self.depth = np.ascontiguousarray(depth, dtype=float)
+        self.n_shell = self.depth.size
+        self.dpsi = 2.0 * math.pi / self.n_shell
+        self.film = film
+        self.crank_r = float(crank_r)
+        self.rod_b = float(rod_b)
+        self.nodes = np.concatenate((film.theta, film.theta_f))
+
+    def interp(self, psi):
+        """Depth at shell angles ``psi`` [rad] (periodic linear interpolation) [m]."""
+        u = np.mod(psi, 2.0 * math.pi) / self.dpsi
+        k = np.floor(u).astype(np.int64)
+        f = u - k
+        k %= self.n_shell
+        d = self.depth
+        return d[k] * (1.0 - f) + d[(k + 1) % self.n_shell] * f
+
+    def alpha(self, crank, ex):
+        """Global angle of the rod axis (shell angle 0) at crank angle ``crank`` [rad]."""
+        s = (self.crank_r * math.sin(crank) - ex) / self.rod_b
+        s = min(1.0, max(-1.0, s))
+        return math.atan2(math.sqrt(1.0 - s * s), -s)
+
+    def on_grid(self, alpha):
+        """Depth at the FD nodes and faces (faces: the mean of the two nodes, as
+        :func:`~simulator.bearing.reynolds.solve_reynolds` for an array) [m]."""
+        dn = self.interp(self.film.theta - alpha)
+        df = 0.5 * (dn + np.roll(dn, -1))
+        return dn, df
+
+    def e_max(self, gamma, alpha, dn, df):
+        """Largest journal excursion along the global direction ``gamma`` [m]:
+        ``REYNOLDS_EPS_CAP`` times the distance to the worn bore over the nodes, the
+        faces and ``gamma`` itself (a uniform depth delta0 gives exactly the round cap
+        of the clearance ``c + delta0``)."""
+        c = self.film.c
+        best = c + float(self.interp(np.array([gamma - alpha]))[0])  # at gamma, cos = 1
+        cs = np.cos(self.nodes - gamma)
+        d = np.concatenate((dn, df))
+        m = cs > 0.0
+        if np.any(m):
+            best = min(best, float(np.min((c + d[m]) / cs[m])))
+        return REYNOLDS_EPS_CAP * best
+
+    def hmin(self, e, psi_e):
+        """Minimum of the worn film ``c + delta(psi) - e cos(psi - psi_e)`` over the
+        shell, exact for the piecewise-linear profile, and its shell angle.
+
+        Parameters
+        ----------
+        e, psi_e : ndarray (n,)
+            Eccentricity [m] and its shell angle [rad].
+
+        Returns
+        -------
+        hmin : ndarray (n,)
+            [m]
+        psi_min : ndarray (n,)
+            [rad], in [0, 2 pi).
+        """
+        c, d, dpsi = self.film.c, self.depth, self.dpsi
+        psi_k = dpsi * np.arange(self.n_shell)
+        e = np.asarray(e, dtype=float)[:, None]
+        pe = np.asarray(psi_e, dtype=float)[:, None]
+        h_end = c + d[None, :] - e * np.cos(psi_k[None, :] - pe)
+        # interior stationary point of each segment: slope + e sin(psi - psi_e) = 0
+        slope = (np.roll(d, -1) - d) / dpsi
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where(e > 0.0, slope[None, :] / np.where(e > 0.0, e, 1.0), np.inf)
+        ok = np.abs(ratio) < 1.0
+        star = pe - np.arcsin(np.where(ok, ratio, 0.0))
+        off = np.mod(star - psi_k[None, :], 2.0 * math.pi)
+        ok &= off <= dpsi
+        h_star = np.where(ok, c + d[None, :] + slope[None, :] * off - e * np.cos(star - pe), np.inf)
+        i_end = np.argmin(h_end, axis=1)
+        i_star = np.argmin(h_star, axis=1)
+        r = np.arange(h_end.shape[0])
+        he, hs = h_end[r, i_end], h_star[r, i_star]
+        use = hs < he
+        hmin = np.where(use, hs, he)
+        psi = np.where(use, np.mod(star[r, i_star], 2.0 * math.pi), psi_k[i_end])
+        return hmin, psi
+
+
+def _asperity_worn(ex, ey, alpha, bore, P):
+    """Greenwood-Tripp asperity force on the journal in a worn bore [N].
+
+    ``F = -R L integral p_a(h(psi)) n dpsi`` with ``h = c + delta(psi) - e cos(psi -
+    psi_e)``, by the Gauss-Legendre rule of :func:`~simulator.bearing.contact.asperity_force`
+    (the nodes and the ``F_5/2`` table of ``P``) over an arc about ``psi_e`` that holds
+    every point with ``h < GT_LAMBDA_MAX sigma``: its half-width is
+    ``acos((c + delta_min - 6 sigma) / e)`` with ``delta_min`` the least depth over the
+    arc, found by shrinking from the whole-shell minimum (each pass keeps every contact
+    point, so the fixed point does). A uniform depth is the round bore of ``c + delta0``.
+    """
+    from simulator import layout as ix
+    from simulator.bearing.contact import GT_LAMBDA_MAX, _f52
+
+    if P.shape[0] < ix.N_P + ix.GT_HEAD or P[ix.N_P + ix.GT_ON] == 0.0:
+        return 0.0, 0.0
+    e = math.hypot(ex, ey)
+    if e == 0.0:
+        return 0.0, 0.0
+    gt = P[ix.N_P :]
+    c, R, L = P[ix.BRG_C], P[ix.BRG_R], P[ix.BRG_L]
+    sigma, pscale = gt[ix.GT_SIGMA], gt[ix.GT_PSCALE]
+    table = gt[ix.GT_TABLE : ix.GT_GLX]
+    glx = gt[ix.GT_GLX : ix.GT_GLW]
+    glw = gt[ix.GT_GLW : ix.GT_LEN]
+    gamma = math.atan2(ey, ex)
+    psi_e = gamma - alpha
+    cut = GT_LAMBDA_MAX * sigma
+    dmin = float(bore.depth.min())
+    if c + dmin - e >= cut:
+        return 0.0, 0.0
+    half = math.pi
+    for _ in range(8):
+        cosd = (c + dmin - cut) / e
+        new = math.acos(-1.0 if cosd < -1.0 else cosd)
+        if new >= half and half < math.pi:
+            break
+        half = new
+        k = np.arange(bore.n_shell)
+        off = np.mod(bore.dpsi * k - psi_e + math.pi, 2.0 * math.pi) - math.pi
+        inside = np.abs(off) <= half
+        ends = bore.interp(np.array([psi_e - half, psi_e + half, psi_e]))
+        dm = float(ends.min())
+        if np.any(inside):
+            dm = min(dm, float(bore.depth[inside].min()))
+        if dm <= dmin:
+            break
+        dmin = dm
+        if c + dmin - e >= cut:
+            return 0.0, 0.0
+    psi = half * glx
+    d = bore.interp(psi_e + psi)
+    sx = 0.0
+    sy = 0.0
+    for k in range(glx.shape[0]):
+        h = c + d[k] - e * math.cos(psi[k])
+        w = glw[k] * _f52(h / sigma, table)
+        sx += w * math.cos(gamma + psi[k])
+        sy += w * math.sin(gamma + psi[k])
+    f = pscale * R * L * half
+    return -f * sx, -f * sy
+
+
+def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0), worn=None):
     """Periodic mobility orbit with the FD film, RK4 in table index (as
-    :func:`simulator.bearing.mobility.mobility_orbit`, one substep)."""
+    :func:`simulator.bearing.mobility.mobility_orbit`, one substep).
+
+    ``worn``: None (round bore) or ``(bore, w_rel)``, a :class:`WornBore` and
+    ``omega_j - omega_b`` at the table points [rad/s]; the crank angle of table index
+    ``x`` is ``4 pi x / n``."""
     from simulator.bearing.contact import _asperity
 
     n = fx.shape[0]
@@ -237,6 +485,26 @@ def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
     vg = np.zeros(2)
     iters = 0
     calls = 0
+    bore, w_rel = (None, None) if worn is None else worn
+    dk = 4.0 * math.pi / n
+
+    def cap(x, ex, ey):
+        """The stage point held inside the bore, and the worn grid there."""
+        if bore is None:
+            e = math.hypot(ex, ey)
+            if e > emax:
+                ex *= emax / e
+                ey *= emax / e
+            return ex, ey, None, None
+        alpha = bore.alpha(dk * x, ex)
+        dn, df = bore.on_grid(alpha)
+        e = math.hypot(ex, ey)
+        if e > 0.0:
+            em = bore.e_max(math.atan2(ey, ex), alpha, dn, df)
+            if e > em:
+                ex *= em / e
+                ey *= em / e
+        return ex, ey, alpha, (dn, df)
 
     def rate(x, ex, ey):
         nonlocal vg, iters, calls
@@ -248,12 +516,18 @@ def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
         Fy = fy[i] * (1.0 - f) + fy[j] * f
         wb = wbar[i] * (1.0 - f) + wbar[j] * f
         dt = dtdk[i] * (1.0 - f) + dtdk[j] * f
-        e = math.hypot(ex, ey)
-        if e > emax:
-            ex *= emax / e
-            ey *= emax / e
-        ax, ay = _asperity(ex, ey, P)  # zero unless Greenwood-Tripp is in the loop
-        v, it = film.invert(ex, ey, Fx - ax, Fy - ay, vg)
+        if bore is None:
+            e = math.hypot(ex, ey)
+            if e > emax:
+                ex *= emax / e
+                ey *= emax / e
+            ax, ay = _asperity(ex, ey, P)  # zero unless Greenwood-Tripp is in the loop
+            v, it = film.invert(ex, ey, Fx - ax, Fy - ay, vg)
+        else:
+            ex, ey, alpha, (dn, df) = cap(x, ex, ey)
+            wr = w_rel[i] * (1.0 - f) + w_rel[j] * f
+            ax, ay = _asperity_worn(ex, ey, alpha, bore, P)
+            v, it = film.invert(ex, ey, Fx - ax, Fy - ay, vg, worn=(dn, df, wr))
         vg = v
         iters += it
         calls += 1
@@ -274,10 +548,7 @@ def _orbit(film, fx, fy, wbar, dtdk, periods, P, e0=(0.0, 0.0)):
             a4x, a4y = rate(x + 1.0, ex + a3x, ey + a3y)
             ex += (a1x + 2.0 * a2x + 2.0 * a3x + a4x) / 6.0
             ey += (a1y + 2.0 * a2y + 2.0 * a3y + a4y) / 6.0
-            e = math.hypot(ex, ey)
-            if e > emax:
-                ex *= emax / e
-                ey *= emax / e
+            ex, ey, _, _ = cap(x + 1.0, ex, ey)
     E[n, 0] = ex
     E[n, 1] = ey
     rate(float(n), ex, ey)

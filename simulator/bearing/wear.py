@@ -156,8 +156,13 @@ def cycle_wear(result, wear_depth=None, n_shell: int = 360) -> CycleWear:
         Simulated cycle (its params give the bearing, surface and wear settings).
     wear_depth : ndarray (n_shell,), optional
         Worn depth of the shell against shell angle [m]; the film used for the asperity
-        pressure is ``h = c0 + delta(psi) - e cos(psi - psi_min)`` with c0 the unworn
-        clearance (``result.params.bearing.clearance`` minus the mean depth).
+        pressure is ``h = c0 + delta(psi) - e cos(psi - psi_e)`` (``psi_e`` the shell
+        angle of the eccentricity) with c0 the unworn clearance
+        (``result.params.bearing.clearance`` minus the mean depth: the cycle was run on
+        the equivalent round bore). A cycle run on the worn bore itself
+        (:func:`~simulator.dynamics.reynolds_cycle.simulate_reynolds` with
+        ``wear_depth``) carries its profile, which is used (c0 is then its unworn
+        clearance); passing a different ``wear_depth`` with it raises.
     n_shell : int
         Shell-angle grid size.
     """
@@ -172,8 +177,25 @@ def cycle_wear(result, wear_depth=None, n_shell: int = 360) -> CycleWear:
     # mixed: local asperity pressure on the shell
     psi = np.linspace(0.0, 360.0, n_shell, endpoint=False)
     e = result.eccentricity * bp.clearance
+    psi_e = result.hmin_shell_deg  # the direction of e, on a round bore
+    carried = result.stats.get("wear_depth") if isinstance(result.stats, dict) else None
+    if carried is not None:
+        if wear_depth is not None and not np.array_equal(np.asarray(wear_depth), carried):
+            raise ValueError(
+                "wear_depth: this cycle was simulated on a worn bore and carries its "
+                "profile; pass wear_depth=None (or that same profile)"
+            )
+        if carried.shape != (n_shell,):
+            raise ValueError(
+                f"n_shell={n_shell} must match the cycle's worn profile ({carried.size})"
+            )
+        wear_depth = carried
+        psi_e = result.stats["e_shell_deg"]
     if wear_depth is None:
         delta = np.zeros(n_shell)
+        c0 = bp.clearance
+    elif carried is not None:
+        delta = np.asarray(wear_depth, dtype=float)
         c0 = bp.clearance
     else:
         delta = np.asarray(wear_depth, dtype=float)
@@ -191,7 +213,7 @@ def cycle_wear(result, wear_depth=None, n_shell: int = 360) -> CycleWear:
         h = (
             c0
             + delta[None, :]
-            - e[rows, None] * np.cos(np.radians(psi[None, :] - result.hmin_shell_deg[rows, None]))
+            - e[rows, None] * np.cos(np.radians(psi[None, :] - psi_e[rows, None]))
         )
         if hmin_profile is None:
             hmin_profile = h.min(axis=1)
