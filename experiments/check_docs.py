@@ -448,24 +448,88 @@ def _episode_fail(ctx, name):
     return 100.0 * ctx.json(DECISION)["episode_lengths"][name.split(".")[1]]["failure_rate"]
 
 
+def _worn(ctx, film):
+    """One film's block of the worn-profile results (``round_film`` / ``worn_film``)."""
+    return ctx.json(WORN)[film]
+
+
 for _i, _sp in enumerate(("3000", "2625", "2250")):
 
     @key(f"worn.life_uniform_h.{_sp}", "file")
     def _worn_life(ctx, i=_i):
-        """Life under uniform growth, worn-profile measurement [h]."""
-        return ctx.json(WORN)["points"][i]["life_uniform_h"]
+        """Life under uniform growth, default film model on the round bore (the
+        calibration of K) [h]."""
+        return _worn(ctx, "round_film")["points"][i]["life_uniform_h"]
 
     @key(f"worn.max_depth_profile_um.{_sp}", "file")
     def _worn_depth(ctx, i=_i):
-        """Deepest local scar under profile growth when the asperity contact stops [um]."""
-        return ctx.json(WORN)["points"][i]["max_depth_profile_um"]
+        """Round film: deepest local scar under profile growth when the asperity contact
+        stops [um]."""
+        return _worn(ctx, "round_film")["points"][i]["max_depth_profile_um"]
+
+    @key(f"worn.fd.life_uniform_h.{_sp}", "file")
+    def _worn_fd_life(ctx, i=_i):
+        """Worn-film run (FD film in the loop): life under uniform growth [h]."""
+        return _worn(ctx, "worn_film")["points"][i]["life_uniform_h"]
+
+    @key(f"worn.fd.life_profile_h.{_sp}", "file")
+    def _worn_fd_life_p(ctx, i=_i):
+        """Worn-film run: hours simulated under profile growth (a lower bound of the
+        life when the limit was not reached) [h]."""
+        return _worn(ctx, "worn_film")["points"][i]["life_profile_h"]
+
+    @key(f"worn.fd.depth_at_uniform_life_um.{_sp}", "file")
+    def _worn_fd_d(ctx, i=_i):
+        """Worn-film run: mean wear depth of the profile growth at the uniform life [um]."""
+        return _worn(ctx, "worn_film")["points"][i]["mean_depth_profile_at_uniform_life_um"]
+
+    @key(f"worn.fd.max_depth_profile_um.{_sp}", "file")
+    def _worn_fd_dmax(ctx, i=_i):
+        """Worn-film run: deepest point of the profile at the end of the run [um]."""
+        return _worn(ctx, "worn_film")["points"][i]["max_depth_profile_um"]
 
 
 @key("worn.depth_range_um", "file")
 def _worn_depth_range(ctx):
-    """Range of the profile growth's deepest scar over the three points, to 1 um [um]."""
-    d = [p["max_depth_profile_um"] for p in ctx.json(WORN)["points"]]
+    """Round film: range of the profile growth's deepest scar over the three points, to
+    1 um [um]."""
+    d = [p["max_depth_profile_um"] for p in _worn(ctx, "round_film")["points"]]
     return f"{min(d):.0f}-{max(d):.0f}"
+
+
+@key("worn.fd.horizon_lives", "file")
+def _worn_fd_horizon(ctx):
+    """Worn-film run: the profile run stops at this many uniform lives [-]."""
+    return _worn(ctx, "worn_film")["horizon_uniform_lives"]
+
+
+@key("worn.fd.wall_min", "file")
+def _worn_fd_wall(ctx):
+    """Worn-film run: wall time of the three set-points, both growths [min]."""
+    return _worn(ctx, "worn_film")["wall_s"] / 60.0
+
+
+@key("worn.fd.grid", "file")
+def _worn_fd_grid(ctx):
+    """Worn-film run: FD grid, crank step and increments, as text."""
+    f = _worn(ctx, "worn_film")["fd"]
+    return (
+        f"{f['n_theta']} x {f['n_z']} grid, {f['step_deg']:g} deg crank step, "
+        f"{f['inc_uniform']:g} c0 / {f['inc_profile']:g} c0 increments"
+    )
+
+
+for _v in ("grid_96x24", "step_half", "increments_half"):
+    for _q, _field in (
+        ("uniform", "life_uniform_h_change_pct"),
+        ("depth", "mean_depth_profile_at_uniform_life_um_change_pct"),
+    ):
+
+        @key(f"worn.fd.conv.{_v}.{_q}_pct", "file")
+        def _worn_fd_conv(ctx, v=_v, f=_field):
+            """Worn-film convergence check at 3000/110: change against the base settings
+            (uniform life, or the profile's mean depth at the uniform life) [%]."""
+            return abs(_worn(ctx, "worn_film")["convergence"][v][f])
 
 
 # ---- the dataset benchmark (docs/datasets.md; kind "file")

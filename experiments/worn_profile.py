@@ -36,7 +36,7 @@ Each film's results are kept under their own key of
 top-level ``points`` are the worn film's), and ``.md``::
 
     python experiments/worn_profile.py                # worn film (FD, both growths)
-    python experiments/worn_profile.py --check        # and the convergence check
+    python experiments/worn_profile.py --check        # then the convergence check
     python experiments/worn_profile.py --film round   # the round-film run
 """
 
@@ -62,7 +62,7 @@ from simulator.io import atomic_write_text, write_json
 POINTS = ((3000.0, 110.0), (2625.0, 95.0), (2250.0, 80.0))
 #: FD settings of the worn-film run: grid (n_theta, n_z), crank step [deg], increments
 #: (uniform: depth grid step; profile: deepest-point growth per increment) [c0].
-FD = {"n_theta": 64, "n_z": 16, "step_deg": 5.0, "inc_uniform": 0.05, "inc_profile": 0.02}
+FD = {"n_theta": 64, "n_z": 16, "step_deg": 2.5, "inc_uniform": 0.05, "inc_profile": 0.02}
 #: A profile run whose wear has not reached the limit by this many uniform-growth lives
 #: stops there, its life reported as longer than that: the issue's criterion (a
 #: difference of more than 20 %) is decided long before [-].
@@ -269,20 +269,20 @@ def run_worn(fd=FD, points=POINTS, desc="worn film"):
     return rows, trajs
 
 
-def convergence(point=POINTS[0]):
-    """Lives at one set-point: the base FD settings against a finer grid, half the crank
+def convergence(base_row, point=POINTS[0]):
+    """Lives at one set-point: the base FD settings (``base_row``, that point's row of the
+    worn-film run: deterministic, so not run again) against a finer grid, half the crank
     step and half the increments (each changed alone)."""
     variants = {
-        "base": dict(FD),
         "grid_96x24": {**FD, "n_theta": 96, "n_z": 24},
-        "step_2.5deg": {**FD, "step_deg": 2.5},
+        "step_half": {**FD, "step_deg": FD["step_deg"] / 2},
         "increments_half": {
             **FD,
             "inc_uniform": FD["inc_uniform"] / 2,
             "inc_profile": FD["inc_profile"] / 2,
         },
     }
-    out = {}
+    out = {"base": {"fd": dict(FD), **base_row}}
     for name, fd in variants.items():
         t0 = time.time()
         rows, _ = run_worn(fd, (point,), desc=f"check {name}")
@@ -315,8 +315,9 @@ def _figure(trajs, path):
         b = ax[1, j]
         for g in ("uniform", "profile"):
             h = [r["hours"] for r in t[g]]
-            v = [r["rate_mm3_h"] for r in t[g]]
-            b.semilogy(np.maximum(h, 1e-3), np.maximum(v, 1e-12), marker=".", label=g)
+            v = np.array([r["rate_mm3_h"] for r in t[g]])
+            v = np.where(v > 0, v, np.nan)  # a stopped wear (zero rate) is left out
+            b.semilogy(np.maximum(h, 1e-2), v, marker=".", label=g)
         b.set_xscale("log")
         b.set_xlabel("hours [h]")
         b.set_ylabel("wear rate [mm^3/h]")
@@ -328,19 +329,27 @@ def _figure(trajs, path):
     os.replace(tmp, path)
 
 
+def _g(x, fmt=",.0f"):
+    """A number for the tables; None (JSON's inf) and inf as "inf"."""
+    return "inf" if x is None or (isinstance(x, float) and math.isinf(x)) else format(x, fmt)
+
+
 def _md_table(rows):
+    worn = "mean_depth_profile_at_uniform_life_um" in rows[0]
     md = [
-        "| set-point | uniform [h] | profile [h] | profile / uniform | deepest point [um] |",
-        "|---|---|---|---|---|",
+        "| set-point | uniform [h] | profile [h] | profile / uniform | deepest point [um] |"
+        + (" profile mean depth at the uniform life [um] |" if worn else ""),
+        "|---|---|---|---|---|" + ("---|" if worn else ""),
     ]
     for r in rows:
-        lp = f"{r['life_profile_h']:.4g}"
+        lp = _g(r["life_profile_h"])
+        ratio = _g(r["ratio_profile_over_uniform"], ".3f")
         if r.get("life_profile_is_lower_bound"):
-            lp = "> " + lp
+            lp, ratio = "> " + lp, "> " + ratio
         md.append(
-            f"| {r['speed_rpm']:.0f} rpm / {r['load_nm']:.0f} N m | {r['life_uniform_h']:.4g} "
-            f"| {lp} | {r['ratio_profile_over_uniform']:.3f} "
-            f"| {r['max_depth_profile_um']:.1f} |"
+            f"| {r['speed_rpm']:.0f} rpm / {r['load_nm']:.0f} N m | {_g(r['life_uniform_h'])} "
+            f"| {lp} | {ratio} | {r['max_depth_profile_um']:.1f} |"
+            + (f" {r['mean_depth_profile_at_uniform_life_um']:.3g} |" if worn else "")
         )
     return md
 
@@ -361,7 +370,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join("experiments", "results", "v1"))
     ap.add_argument("--film", choices=("round", "worn"), default="worn")
-    ap.add_argument("--check", action="store_true", help="add the convergence check")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="add the convergence check to the worn-film results (run those first)",
+    )
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     path = os.path.join(a.out, "worn_profile.json")
@@ -378,9 +391,18 @@ def main(argv=None):
             "wall_s": time.time() - t0,
             "command": cmd,
         }
+    elif a.check:
+        if "worn_film" not in out:
+            raise SystemExit("--check adds to the worn-film run: run it first (no --check)")
+        b = out["worn_film"]
+        if b["fd"] != FD:
+            raise SystemExit("--check: the worn-film results were run with other FD settings")
+        b["convergence"] = convergence(b["points"][0])
+        out["worn_film"]["convergence_wall_s"] = time.time() - t0
+        out["worn_film"]["convergence_command"] = cmd + " --check"
     else:
         rows, trajs = run_worn()
-        block = {
+        out["worn_film"] = {
             "points": rows,
             "film": "FD Reynolds in the loop (mobility); profile growth on the worn bore",
             "fd": FD,
@@ -390,12 +412,6 @@ def main(argv=None):
             "command": cmd,
             "trajectories": trajs,
         }
-        if a.check:
-            t1 = time.time()
-            block["convergence"] = convergence()
-            block["convergence_wall_s"] = time.time() - t1
-            block["command"] = cmd + " --check"
-        out["worn_film"] = block
         fig_dir = os.path.join(a.out, "figures")
         os.makedirs(fig_dir, exist_ok=True)
         _figure(trajs, os.path.join(fig_dir, "worn_profile.png"))
@@ -429,17 +445,23 @@ def main(argv=None):
             md += [
                 "",
                 f"Convergence at {POINTS[0][0]:.0f} rpm / {POINTS[0][1]:.0f} N m "
-                f"({b['convergence_wall_s']:.0f} s):",
+                f"(`{b['convergence_command']}`, {b['convergence_wall_s']:.0f} s):",
                 "",
-                "| variant | uniform [h] | change | profile [h] | change |",
-                "|---|---|---|---|---|",
+                "| variant | uniform [h] | change | profile: mean depth at the uniform life [um] "
+                "| change | profile [h] |",
+                "|---|---|---|---|---|---|",
             ]
             for name, r in b["convergence"].items():
-                cu, cp = r["life_uniform_h_change_pct"], r["life_profile_h_change_pct"]
+                cu = r["life_uniform_h_change_pct"]
+                cd = r["mean_depth_profile_at_uniform_life_um_change_pct"]
+                lp = (
+                    "> " if r["life_profile_is_lower_bound"] else ""
+                ) + f"{r['life_profile_h']:.4g}"
                 md.append(
-                    f"| {name} | {r['life_uniform_h']:.4g} | "
-                    f"{'-' if cu is None else f'{cu:+.2f} %'} | {r['life_profile_h']:.4g} | "
-                    f"{'-' if cp is None else f'{cp:+.2f} %'} |"
+                    f"| {name} | {_g(r['life_uniform_h'])} | "
+                    f"{'-' if cu is None else f'{cu:+.2f} %'} | "
+                    f"{r['mean_depth_profile_at_uniform_life_um']:.3g} | "
+                    f"{'-' if cd is None else f'{cd:+.2f} %'} | {lp} |"
                 )
         md += ["", "![depth profiles and wear rate](figures/worn_profile.png)"]
     if "round_film" in out:
