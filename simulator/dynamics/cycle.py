@@ -53,6 +53,7 @@ def simulate(
     cycles: int | None = None,
     initial_state: np.ndarray | None = None,
     lead_deg: float = 0.0,
+    wear_depth: np.ndarray | None = None,
 ) -> CycleResult:
     """Simulate the engine to a periodic cycle and return the last one.
 
@@ -80,6 +81,10 @@ def simulate(
         A warm start at a new set-point settles within about 60 deg, so
         ``warmup_cycles = 0`` with a lead of 180 deg integrates 1.25 cycles where a
         warm-up cycle costs 2 (the environment's full fidelity).
+    wear_depth : ndarray (n_shell,), optional
+        A worn shell [m] over the shell angle (``force_model="reynolds"`` only: the FD
+        film on the worn bore, :func:`~simulator.dynamics.reynolds_cycle.simulate_reynolds`;
+        the closed forms and the finite table are round-bore models).
 
     Returns
     -------
@@ -106,7 +111,15 @@ def simulate(
     if fm == "reynolds":
         from simulator.dynamics.reynolds_cycle import simulate_reynolds
 
-        return simulate_reynolds(op, params, ncyc, initial_state=initial_state)
+        return simulate_reynolds(
+            op, params, ncyc, initial_state=initial_state, wear_depth=wear_depth
+        )
+    if wear_depth is not None:
+        raise ValueError(
+            "wear_depth is taken only with force_model='reynolds' (the FD film on the worn "
+            f"bore), got force_model={fm!r}: the closed forms and the finite table are "
+            "round-bore models"
+        )
     lead_deg = float(check_range("lead_deg", lead_deg, 0.0, 720.0, hi_open=True, unit="deg"))
     k_lead = int(round(lead_deg / 2.0))
     if abs(lead_deg - 2.0 * k_lead) > 1e-9:

@@ -132,13 +132,22 @@ class CycleResult:
         shell_deg : ndarray (n_shell,)
             Shell angle in the rod frame [deg].
         h : ndarray (n, n_shell)
-            Film thickness [m] (round bore: ``c - e cos(psi - psi_min)``).
+            Film thickness [m]: round bore ``c - e cos(psi - psi_min)``; a cycle run on
+            a worn bore (``stats["wear_depth"]``, the FD driver) ``c + delta(psi) -
+            e cos(psi - psi_e)`` with ``psi_e = stats["e_shell_deg"]``, the eccentricity's
+            shell angle, and the profile interpolated linearly (periodic) onto ``psi``.
         """
         psi = np.linspace(0.0, 360.0, n_shell, endpoint=False)
-        e = self.eccentricity * self.params.bearing.clearance
-        h = self.params.bearing.clearance - e[:, None] * np.cos(
-            np.radians(psi[None, :] - self.hmin_shell_deg[:, None])
-        )
+        c = self.params.bearing.clearance
+        e = self.eccentricity * c
+        stats = self.stats if isinstance(self.stats, dict) else {}
+        psi_e, delta = self.hmin_shell_deg, 0.0
+        if stats.get("wear_depth") is not None:
+            d = np.asarray(stats["wear_depth"], dtype=float)
+            grid = np.linspace(0.0, 360.0, d.size, endpoint=False)
+            delta = np.interp(psi, grid, d, period=360.0)[None, :]
+            psi_e = np.asarray(stats["e_shell_deg"])
+        h = c + delta - e[:, None] * np.cos(np.radians(psi[None, :] - psi_e[:, None]))
         return psi, h
 
     def summary(self) -> dict:

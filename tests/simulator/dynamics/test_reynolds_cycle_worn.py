@@ -139,3 +139,35 @@ def test_bad_wear_depth_is_refused_by_name(bad, match):
     with pytest.raises(ValueError, match="wear_depth") as ei:
         simulate_reynolds(OP, _params(), 1, n_theta=32, n_z=8, step_deg=10.0, wear_depth=bad)
     assert ei.match(match)
+
+
+def test_simulate_passes_the_worn_bore_to_the_fd_driver_only():
+    """``simulate(wear_depth=...)`` is ``simulate_reynolds(wear_depth=...)`` for
+    ``force_model="reynolds"`` (the same call, so the same numbers bit for bit), and a
+    round-bore film model refuses it by name (its closed forms have no bore profile)."""
+    from simulator.dynamics.cycle import simulate
+
+    p = _params()
+    depth = np.full(72, 1e-6)
+    a = simulate(OP, p, cycles=1, wear_depth=depth)
+    b = simulate_reynolds(OP, p, 1, wear_depth=depth)
+    assert np.array_equal(a.hmin, b.hmin) and np.array_equal(a.ex, b.ex)
+    with pytest.raises(ValueError, match="wear_depth is taken only with force_model='reynolds'"):
+        simulate(OP, p.with_(options__force_model="finite"), cycles=1, wear_depth=depth)
+
+
+def test_film_thickness_of_a_worn_cycle_has_its_minimum_at_hmin():
+    """``CycleResult.film_thickness`` of a cycle run on a worn bore (definition: ``c +
+    delta - e cos(psi - psi_e)``): its minimum over the shell at each crank angle is the
+    reported ``hmin``: never below it (hmin is the exact minimum of the piecewise-linear
+    film), and above it by at most the grid's sampling error: the profile's nodes lie on
+    the 0.25 deg grid, and between them the film's curvature is about e, so a minimum
+    between two grid points is missed by at most e (dpsi / 2)^2 / 2 = 100 um x
+    (2.2e-3 rad)^2 / 2 = 2.4e-10 m; 1e-9 m allows four times that."""
+    p = _params()
+    depth = np.zeros(72)
+    depth[60:72] = np.linspace(0.0, 1.5e-6, 12)  # a ramp scar, shell 300-355 deg
+    r = simulate_reynolds(OP, p, 1, wear_depth=depth)
+    psi, h = r.film_thickness(n_shell=72 * 20)
+    assert np.all(h.min(axis=1) >= r.hmin - 1e-15)
+    np.testing.assert_allclose(h.min(axis=1), r.hmin, rtol=0, atol=1e-9)
