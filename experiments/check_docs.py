@@ -453,40 +453,28 @@ def _worn(ctx, film):
     return ctx.json(WORN)[film]
 
 
-for _i, _sp in enumerate(("3000", "2625", "2250")):
+#: Per-set-point worn-profile keys: prefix -> (film block, field of its ``points`` rows).
+_WORN_FIELDS = {
+    # round film: the default film model on the round bore (the calibration of K)
+    "worn.life_uniform_h": ("round_film", "life_uniform_h"),
+    "worn.max_depth_profile_um": ("round_film", "max_depth_profile_um"),
+    # worn film: the FD film in the loop (profile life: hours simulated, a lower bound
+    # when the limit was not reached)
+    "worn.fd.life_uniform_h": ("worn_film", "life_uniform_h"),
+    "worn.fd.life_profile_h": ("worn_film", "life_profile_h"),
+    "worn.fd.depth_at_uniform_life_um": ("worn_film", "mean_depth_profile_at_uniform_life_um"),
+    "worn.fd.max_depth_profile_um": ("worn_film", "max_depth_profile_um"),
+}
+#: The worn-profile set-points [rpm], in the order of the results' ``points``.
+_WORN_SPEEDS = ("3000", "2625", "2250")
 
-    @key(f"worn.life_uniform_h.{_sp}", "file")
-    def _worn_life(ctx, i=_i):
-        """Life under uniform growth, default film model on the round bore (the
-        calibration of K) [h]."""
-        return _worn(ctx, "round_film")["points"][i]["life_uniform_h"]
 
-    @key(f"worn.max_depth_profile_um.{_sp}", "file")
-    def _worn_depth(ctx, i=_i):
-        """Round film: deepest local scar under profile growth when the asperity contact
-        stops [um]."""
-        return _worn(ctx, "round_film")["points"][i]["max_depth_profile_um"]
-
-    @key(f"worn.fd.life_uniform_h.{_sp}", "file")
-    def _worn_fd_life(ctx, i=_i):
-        """Worn-film run (FD film in the loop): life under uniform growth [h]."""
-        return _worn(ctx, "worn_film")["points"][i]["life_uniform_h"]
-
-    @key(f"worn.fd.life_profile_h.{_sp}", "file")
-    def _worn_fd_life_p(ctx, i=_i):
-        """Worn-film run: hours simulated under profile growth (a lower bound of the
-        life when the limit was not reached) [h]."""
-        return _worn(ctx, "worn_film")["points"][i]["life_profile_h"]
-
-    @key(f"worn.fd.depth_at_uniform_life_um.{_sp}", "file")
-    def _worn_fd_d(ctx, i=_i):
-        """Worn-film run: mean wear depth of the profile growth at the uniform life [um]."""
-        return _worn(ctx, "worn_film")["points"][i]["mean_depth_profile_at_uniform_life_um"]
-
-    @key(f"worn.fd.max_depth_profile_um.{_sp}", "file")
-    def _worn_fd_dmax(ctx, i=_i):
-        """Worn-film run: deepest point of the profile at the end of the run [um]."""
-        return _worn(ctx, "worn_film")["points"][i]["max_depth_profile_um"]
+@keys(tuple(f"{k}.{sp}" for k in _WORN_FIELDS for sp in _WORN_SPEEDS), "file")
+def _worn_point(ctx, name):
+    """A worn-profile result at one set-point (:data:`_WORN_FIELDS`): lives [h], depths [um]."""
+    prefix, sp = name.rsplit(".", 1)
+    film, field = _WORN_FIELDS[prefix]
+    return _worn(ctx, film)["points"][_WORN_SPEEDS.index(sp)][field]
 
 
 @key("worn.depth_range_um", "file")

@@ -109,6 +109,17 @@ def _run(argv, what):
     return dt
 
 
+def _regressor_config(method, cap, max_epochs, seed, params):
+    """The RegressorConfig of ``method`` with a grid entry ``params``: the shared training
+    settings (:data:`TRAIN`; the sequence model on every :data:`SEQ_STRIDE`-th window)."""
+    from agents.prognostics.regressors import RegressorConfig
+
+    extra = {"stride": SEQ_STRIDE} if method == "sequence" else {}
+    return RegressorConfig(
+        model=method, max_rul_h=cap, max_epochs=max_epochs, seed=seed, **TRAIN, **extra, **params
+    )
+
+
 def _tune(ds, cap, max_epochs, seed, work):
     """Fit each method's grid on the training units, score on the validation units, save
     the best as ``work/run-<method>``; returns (run dirs, tuning record)."""
@@ -117,7 +128,7 @@ def _tune(ds, cap, max_epochs, seed, work):
     from agents.prognostics.constant import ConstantConfig, fit_constant
     from agents.prognostics.evaluate import unit_weighted_rmse
     from agents.prognostics.health_index import HealthIndexConfig, fit_health_index
-    from agents.prognostics.regressors import RegressorConfig, train_regressor
+    from agents.prognostics.regressors import train_regressor
 
     cols = list(ds.feature_columns)
     train, val = list(ds.splits["train"]), list(ds.splits["validation"])
@@ -137,11 +148,7 @@ def _tune(ds, cap, max_epochs, seed, work):
             if method == "health-index":
                 m = fit_health_index(ds.frame, cols, train, HealthIndexConfig(max_rul_h=cap, **kw))
             else:
-                extra = {"stride": SEQ_STRIDE} if method == "sequence" else {}
-                cfg = RegressorConfig(
-                    model=method, max_rul_h=cap, max_epochs=max_epochs, seed=seed,
-                    **TRAIN, **extra, **kw,
-                )  # fmt: skip
+                cfg = _regressor_config(method, cap, max_epochs, seed, kw)
                 m = train_regressor(ds.frame, cols, train, cfg, val_units=val)
             cands.append((score(m), kw, m, time.perf_counter() - t0))
         best = min(cands, key=lambda c: c[0])
@@ -166,7 +173,7 @@ def _retrain(ds, cap, max_epochs, tuning, seeds, work):
     """The learned regressors' chosen configurations (``tuning``) trained again at each
     of ``seeds`` (same units, same early stopping; only the seed differs), saved as
     ``work/seeds/run-<method>-seed<k>``; returns {seed: [run dirs]}."""
-    from agents.prognostics.regressors import RegressorConfig, train_regressor
+    from agents.prognostics.regressors import train_regressor
 
     cols = list(ds.feature_columns)
     train, val = list(ds.splits["train"]), list(ds.splits["validation"])
@@ -174,11 +181,7 @@ def _retrain(ds, cap, max_epochs, tuning, seeds, work):
     for k in seeds:
         out[k] = []
         for method in SEED_METHODS:
-            extra = {"stride": SEQ_STRIDE} if method == "sequence" else {}
-            cfg = RegressorConfig(
-                model=method, max_rul_h=cap, max_epochs=max_epochs, seed=k,
-                **TRAIN, **extra, **tuning[method]["chosen"],
-            )  # fmt: skip
+            cfg = _regressor_config(method, cap, max_epochs, k, tuning[method]["chosen"])
             m = train_regressor(ds.frame, cols, train, cfg, val_units=val)
             d = work / "seeds" / f"run-{method}-seed{k}"
             if d.exists():

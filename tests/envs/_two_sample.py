@@ -217,63 +217,52 @@ def compare(table, n_states=20, n_windows=32, seed=11):
     }
 
 
-def hmin_errors(table, n, seed, progress=False):
-    """Relative h_min errors ``|surrogate / full - 1|`` at ``n`` :func:`random_states`
-    (``seed``), the full fidelity's h_min as ``BearingWearEnv(fidelity="full")`` computes
-    it (the coupled cycle at the unit's parameters, the finer of the cycle's two h_min)."""
-    from envs.backend import UnitParams, unit_params_to_sim
+def hmin_rel_error(table, st):
+    """Signed relative h_min error ``surrogate / full - 1`` at state ``st``, both at the
+    state's roughness: the full fidelity's h_min as ``BearingWearEnv(fidelity="full")``
+    computes it (the coupled cycle at the unit's parameters, the finer of the cycle's two
+    h_min) against the table's interpolant."""
     from simulator.dynamics.cycle import simulate
     from simulator.params import OperatingPoint
 
+    unit = UnitParams(100e-6, st["viscosity"], st["roughness"], 1.0, st["structure_seed"])
+    res = simulate(
+        OperatingPoint(st["speed"], st["load"]), unit_params_to_sim(unit, st["clearance"])
+    )
+    full = min(float(res.hmin.min()), res.h_min_fine)
+    sur = float(
+        table.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
+                    [st["roughness"]])["hmin"][0]
+    )  # fmt: skip
+    return sur / full - 1
+
+
+def hmin_errors(table, n, seed, progress=False):
+    """Relative h_min errors ``|surrogate / full - 1|`` (:func:`hmin_rel_error`) at ``n``
+    :func:`random_states` (``seed``), each at the unit's roughness."""
     states = random_states(n, seed)
     if progress:
         from tqdm import tqdm
 
         states = tqdm(states, desc=f"h_min, seed {seed}", leave=False)
-    errs = []
-    for st in states:
-        unit = UnitParams(100e-6, st["viscosity"], st["roughness"], 1.0, st["structure_seed"])
-        res = simulate(
-            OperatingPoint(st["speed"], st["load"]), unit_params_to_sim(unit, st["clearance"])
-        )
-        full = min(float(res.hmin.min()), res.h_min_fine)
-        sur = float(
-            table.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
-                        [st["roughness"]])["hmin"][0]
-        )  # fmt: skip
-        errs.append(abs(sur / full - 1))
-    return np.array(errs)
+    return np.array([abs(hmin_rel_error(table, st)) for st in states])
 
 
 def hmin_interp_errors(table, n, seed, speed_max=None):
     """Signed relative h_min errors ``surrogate / full - 1`` of the interpolation alone:
     at ``n`` :func:`random_states` (``seed``; with ``speed_max`` [rpm] their speeds
-    redrawn uniform in [1500, speed_max] from ``seed + 1``), the full fidelity's cycle at
-    the table's nominal roughness (the middle of its roughness axis, at which its h_min
-    was simulated), so the unit's roughness takes no part. Returns (states, errors)."""
-    from simulator.dynamics.cycle import simulate
-    from simulator.params import OperatingPoint
-
+    redrawn uniform in [1500, speed_max] from ``seed + 1``), both fidelities at the
+    table's nominal roughness (the middle of its roughness axis, at which its h_min was
+    simulated), so the unit's roughness takes no part (:func:`hmin_rel_error`). Returns
+    (states, errors)."""
     g = table.grid
     rough = g.roughness[len(g.roughness) // 2]
-    states = random_states(n, seed)
+    states = [{**st, "roughness": rough} for st in random_states(n, seed)]
     if speed_max is not None:
         rng = np.random.default_rng(seed + 1)
         for st in states:
             st["speed"] = float(rng.uniform(1500.0, speed_max))
-    errs = []
-    for st in states:
-        unit = UnitParams(100e-6, st["viscosity"], rough, 1.0, st["structure_seed"])
-        res = simulate(
-            OperatingPoint(st["speed"], st["load"]), unit_params_to_sim(unit, st["clearance"])
-        )
-        full = min(float(res.hmin.min()), res.h_min_fine)
-        sur = float(
-            table.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
-                        [rough])["hmin"][0]
-        )  # fmt: skip
-        errs.append(sur / full - 1)
-    return states, np.array(errs)
+    return states, np.array([hmin_rel_error(table, st) for st in states])
 
 
 def roughness_sensitivity(

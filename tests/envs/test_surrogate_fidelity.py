@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from envs.backend import EnvPhysics, UnitParams, unit_params_to_sim
+from envs.backend import EnvPhysics
 from envs.surrogate import GRIDS, ResponseTable
 from tests.envs import _two_sample as T
 
@@ -60,20 +60,8 @@ def test_hmin_at_the_nodes_within_3_percent_of_full():
     table's h_min within 3 % of the full fidelity's cycle (the issue's bound; the table's
     cycle at rtol 1e-5 and the nominal roughness against the env's at rtol 3e-4 and the
     unit's: the roughness alone moves h_min by up to about 2.7 %)."""
-    from simulator.dynamics.cycle import simulate
-    from simulator.params import OperatingPoint
-
     tab = _table()
-    errs = []
-    for st in T.node_states(tab.grid, 20, 5):
-        unit = UnitParams(100e-6, st["viscosity"], st["roughness"], 1.0, st["structure_seed"])
-        res = simulate(
-            OperatingPoint(st["speed"], st["load"]), unit_params_to_sim(unit, st["clearance"])
-        )
-        full = min(float(res.hmin.min()), res.h_min_fine)
-        sur = tab.query([st["speed"]], [st["load"]], [st["clearance"]], [st["viscosity"]],
-                        [st["roughness"]])["hmin"][0]  # fmt: skip
-        errs.append(abs(sur / full - 1))
+    errs = [abs(T.hmin_rel_error(tab, st)) for st in T.node_states(tab.grid, 20, 5)]
     assert max(errs) < 0.03, np.round(errs, 4)
 
 

@@ -129,7 +129,6 @@ def test_frame_stack_and_grid_agent_evaluates_as_trained(coarse_env, tmp_path):
     step (a definition: the same network on the same stacked inputs, so exact); and the
     single-env ``AgentPolicy`` equals the vector runner per unit."""
     import gymnasium as gym
-    import yaml
     from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
 
     from agents.policies import SetpointGridActions
@@ -142,11 +141,7 @@ def test_frame_stack_and_grid_agent_evaluates_as_trained(coarse_env, tmp_path):
         frame_stack=3,
         env_wrapper=[{"agents.policies.SetpointGridActions": {"n_speed": 5, "n_load": 5}}],
     )
-    path = tmp_path / "hp.yml"
-    path.write_text(yaml.safe_dump({ENV_V1: hp}))
-    kw = {**COARSE, "max_episode_steps": 30}
-    d = train("ppo", env_id=ENV_V1, hyperparams_path=path, n_timesteps=128, seed=0,
-              out_dir=tmp_path / "run", env_kwargs_override=kw)  # fmt: skip
+    d, kw = _train_small("ppo", hp, tmp_path)
     agent, env, cfg = load_agent(d)
     assert cfg["frame_stack"] == 3 and agent.action_table.shape == (25, 2)
     # the training pipeline, rebuilt around the saved statistics
@@ -157,6 +152,20 @@ def test_frame_stack_and_grid_agent_evaluates_as_trained(coarse_env, tmp_path):
     pol = _steps_as_trained(agent, env, stacked, lambda a: agent.action_table[int(a[0])])
     vec, one = _vector_and_single(pol, agent, kw)
     assert vec.equals(one)
+
+
+def _train_small(variant, hp, tmp_path):
+    """``variant`` trained 128 steps from the hyperparameters ``hp`` (written as an rl-zoo3
+    file keyed by v1) on the coarse table with 30-step episodes; returns (run dir, the
+    env kwargs)."""
+    import yaml
+
+    path = tmp_path / "hp.yml"
+    path.write_text(yaml.safe_dump({ENV_V1: hp}))
+    kw = {**COARSE, "max_episode_steps": 30}
+    d = train(variant, env_id=ENV_V1, hyperparams_path=path, n_timesteps=128, seed=0,
+              out_dir=tmp_path / "run", env_kwargs_override=kw)  # fmt: skip
+    return d, kw
 
 
 def _steps_as_trained(agent, env, venv, env_action, seed=4321, steps=12):
@@ -203,7 +212,6 @@ def test_residual_variant_train_and_eval_pipelines_agree(coarse_env, tmp_path):
     clock read from ``info["operating_hours"]``; the single-env ``AgentPolicy`` equals
     the vector runner per unit."""
     import gymnasium as gym
-    import yaml
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from agents.policies import ResidualSetpointActions, ServiceHoursObservation
@@ -214,11 +222,7 @@ def test_residual_variant_train_and_eval_pipelines_agree(coarse_env, tmp_path):
         "agents.policies.ServiceHoursObservation",
     ]
     hp.update(n_steps=64, batch_size=64, n_envs=2)
-    path = tmp_path / "hp.yml"
-    path.write_text(yaml.safe_dump({ENV_V1: hp}))
-    kw = {**COARSE, "max_episode_steps": 30}
-    d = train("ppo_residual", env_id=ENV_V1, hyperparams_path=path, n_timesteps=128, seed=0,
-              out_dir=tmp_path / "run", env_kwargs_override=kw)  # fmt: skip
+    d, kw = _train_small("ppo_residual", hp, tmp_path)
     agent, env, cfg = load_agent(d)
 
     def wrapped():
