@@ -61,6 +61,10 @@ __all__ = [
     "RESIDUAL_SCALE",
     "residual_base",
     "SetpointGridActions",
+    "ProbeThenCommit",
+    "ProbeCommitBatch",
+    "probe_mean",
+    "PROBE_STEPS",
 ]
 
 #: Index of the knock indicator in the ``features`` observation.
@@ -608,6 +612,151 @@ def hours_observation(obs, info, horizon_h: float) -> np.ndarray:
     return np.concatenate([obs, frac[:, None]], axis=1)
 
 
+
+# ---------------------------------------------------------------------- probe, then commit
+#: Steps at the probe set-point of :class:`ProbeThenCommit` (the AE rule's, 100 h at v1's
+#: 25 h steps: ``agents.evaluation.baselines.AEBinnedSetpoint``).
+PROBE_STEPS = 4
+
+
+class ProbeThenCommit(gym.Wrapper):
+    """One decision per episode: probe, then commit to a set-point for the rest of life.
+
+    :meth:`reset` resets the env and runs ``probe_steps`` steps at the probe set-point;
+    its observation is the mean of the observations after those steps (the one after
+    reset, taken at the env's mid set-point, is not counted), the same reading as the
+    AE rule (:class:`agents.evaluation.baselines.AEBinnedSetpoint`) takes. :meth:`step`
+    holds its action until the episode ends (failure or time limit) and returns the
+    episode's whole return (the probe's rewards included), ``terminated=True`` always
+    (the decision's episode is over either way: nothing is left to bootstrap),
+    ``info["energy_kwh"]`` the whole episode's energy, and the last step's ``info``
+    otherwise (the Monitor's ``episode``, ``failure``, ``operating_hours``).
+
+    The wrapped problem is a contextual bandit (one context, one action, one reward per
+    unit): the structure of the tuned AE rule, with the map from the probe reading to
+    the set-point learned by the agent instead of binned and tabulated. Options over
+    whole sub-trajectories are the usual way to give a learner such temporal structure
+    (Sutton, Precup and Singh 1999, "Between MDPs and semi-MDPs", Artif. Intell. 112).
+    A unit that fails during the probe returns its probe rewards at its one step.
+    Usable as rl-zoo3's ``env_wrapper`` (first in the list: innermost); evaluation maps
+    it onto a batch with :class:`BatchPipeline`.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A bigend env, ``action_type="continuous"``, a 1-D Box observation.
+    speed_rpm, load_nm : float
+        Probe set-point [rpm], [N m] (default the best constant, 1875 rpm / 80 N m).
+    probe_steps : int
+        Steps at the probe, in [1, 1000] (default :data:`PROBE_STEPS`).
+    """
+
+    def __init__(
+        self, env, speed_rpm: float = RESIDUAL_BASE[0], load_nm: float = RESIDUAL_BASE[1],
+        probe_steps: int = PROBE_STEPS,
+    ):  # fmt: skip
+        from simulator._validation import check_int
+
+        super().__init__(env)
+        if getattr(env.unwrapped, "action_type", "continuous") != "continuous":
+            raise ValueError(
+                f"ProbeThenCommit needs action_type='continuous', got "
+                f"{getattr(env.unwrapped, 'action_type', None)!r}"
+            )
+        box = env.observation_space
+        if not isinstance(box, spaces.Box) or len(box.shape) != 1:
+            raise ValueError(f"ProbeThenCommit needs a 1-D Box observation, got {box}")
+        self.probe_action = np.asarray(setpoint_to_action(env, speed_rpm, load_nm), np.float32)
+        self.probe_steps = check_int("probe_steps", probe_steps, 1, 1000)
+        self._obs = None
+        self._end = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._reward, self._energy, self._end = 0.0, 0.0, None
+        acc = np.zeros(obs.shape, dtype=np.float64)
+        n = 0
+        for _ in range(self.probe_steps):
+            obs, r, term, trunc, info = self.env.step(self.probe_action)
+            self._reward += float(r)
+            self._energy += float(info.get("energy_kwh", 0.0))
+            acc += obs
+            n += 1
+            if term or trunc:
+                self._end = info
+                break
+        self._obs = probe_mean(acc, n, self.observation_space.dtype)
+        return self._obs.copy(), info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError("ProbeThenCommit.step before reset")
+        info = self._end
+        while info is None:
+            _, r, term, trunc, step_info = self.env.step(action)
+            self._reward += float(r)
+            self._energy += float(step_info.get("energy_kwh", 0.0))
+            if term or trunc:
+                info = step_info
+        info = dict(info)
+        info["energy_kwh"] = self._energy
+        obs, self._obs = self._obs, None
+        return obs, self._reward, True, False, info
+
+
+def probe_mean(total, n, dtype) -> np.ndarray:
+    """The probe observation: ``total / n`` (float64 sums of the readings) as ``dtype``;
+    one function for the wrapper and the batch (bit-identical means)."""
+    return (np.asarray(total, dtype=np.float64) / max(int(n), 1)).astype(dtype)
+
+
+class ProbeCommitBatch:
+    """Probe, then commit, on a batch of units: :class:`ProbeThenCommit`'s timing.
+
+    Each unit takes the ``probe`` action ``probe_steps`` times; the observations after
+    those actions (not the one after reset) are summed in float64, and at the unit's
+    next action ``decide(index, mean)`` (the units' rows in the batch and their mean
+    observations, float64) gives the actions they hold from then on.
+
+    Parameters
+    ----------
+    probe : array_like
+        ``(2,)`` normalised probe action.
+    probe_steps : int
+        Actions at the probe, >= 1.
+    decide : callable
+        ``decide(index, mean) -> (len(index), 2)`` env actions.
+    """
+
+    def __init__(self, probe, probe_steps: int, decide):
+        self.probe = np.asarray(probe, dtype=np.float32)
+        self.probe_steps = int(probe_steps)
+        self.decide = decide
+        #: each unit's mean probe observation (NaN until its probe ends)
+        self.mean = None
+
+    def start(self, n: int) -> None:
+        self._k = np.zeros(int(n), dtype=np.int64)  # actions taken
+        self._sum = None
+        self._held = np.tile(self.probe, (int(n), 1))
+        self.mean = None
+
+    def act(self, obs) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float64)
+        if self._sum is None:
+            self._sum = np.zeros(x.shape)
+            self.mean = np.full(x.shape, np.nan)
+        probing = (self._k >= 1) & (self._k <= self.probe_steps)
+        self._sum[probing] += x[probing]
+        due = self._k == self.probe_steps
+        if due.any():
+            idx = np.flatnonzero(due)
+            self.mean[idx] = self._sum[idx] / self.probe_steps
+            self._held[idx] = self.decide(idx, self.mean[idx])
+        self._k += 1
+        return self._held.copy()
+
+
 class BatchPipeline:
     """The observation and action maps of a run's env wrappers, on batches of units.
 
@@ -620,11 +769,21 @@ class BatchPipeline:
     def __init__(self, wrappers=()):
         self.wrappers = [(str(p), dict(kw or {})) for p, kw in wrappers]
         self.action_table = None
+        #: ``(probe action, probe_steps)`` of a :class:`ProbeThenCommit` run (after
+        #: :meth:`bind`), else None: the policy probes, then acts once per unit
+        self.commit = None
         self._obs_maps = []
         self._act_maps = []
-        for path, kw in self.wrappers:
+        for k, (path, kw) in enumerate(self.wrappers):
             if path == "agents.policies.SetpointGridActions":
                 self.action_table = setpoint_grid_actions(**kw)
+            elif path == "agents.policies.ProbeThenCommit":
+                others = [p for p, _ in self.wrappers if p != path]
+                if k != 0 or "agents.policies.ServiceHoursObservation" in others:
+                    raise ValueError(
+                        "agents.policies.ProbeThenCommit must be the first (innermost) "
+                        f"env_wrapper, with no observation wrapper; got {others and self.wrappers}"
+                    )
 
     def bind(self, env) -> BatchPipeline:
         """Resolve the maps against ``env`` (a bigend env or vector env); returns self."""
@@ -643,6 +802,17 @@ class BatchPipeline:
                 if h is None:
                     h = mission_hours(env)
                 self._obs_maps.append(lambda o, i, h=float(h): hours_observation(o, i, h))
+            elif path == "agents.policies.ProbeThenCommit":
+                w = dict(kw)
+                a = setpoint_to_action(
+                    env, w.pop("speed_rpm", RESIDUAL_BASE[0]), w.pop("load_nm", RESIDUAL_BASE[1])
+                )
+                from simulator._validation import check_int
+
+                m = check_int("probe_steps", w.pop("probe_steps", PROBE_STEPS), 1, 1000)
+                if w:
+                    raise ValueError(f"ProbeThenCommit: unknown argument(s) {sorted(w)}")
+                self.commit = (np.asarray(a, dtype=np.float32), m)
             else:
                 raise ValueError(f"env_wrapper {path!r} has no batch map")
         return self

@@ -56,13 +56,18 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: ``ppo_residual`` / ``sac_residual``: residual set-points around the best constant
 #: (:class:`agents.policies.ResidualSetpointActions`) with the mission clock in the
 #: observation (:class:`agents.policies.ServiceHoursObservation`).
-VARIANTS = {"ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac"}
+#: ``ppo_commit``: probe, then commit (:class:`agents.policies.ProbeThenCommit`): PPO on
+#: one decision per unit, the set-point for its life, from the mean probe observation.
+VARIANTS = {
+    "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
+}  # fmt: skip
 
 #: Env wrappers allowed in a file's ``env_wrapper`` (rl-zoo3's key), by import path.
 ENV_WRAPPERS = (
     "agents.policies.SetpointGridActions",
     "agents.policies.ResidualSetpointActions",
     "agents.policies.ServiceHoursObservation",
+    "agents.policies.ProbeThenCommit",
 )
 
 #: ``info`` entries the Monitor records at each episode end.
@@ -576,7 +581,9 @@ def train(
     frame_stack = hp.get("frame_stack")
     if frame_stack is not None:
         frame_stack = _check_int("frame_stack", frame_stack, 1, 64)
+    from .commit import commit_units
     from .policies import BatchPipeline
+
     if eval_freq is not None:
         eval_freq = _check_int("eval_freq", eval_freq, 1, 10**10)
         eval_units = _check_int("eval_units", eval_units, 1, 100_000)
@@ -590,15 +597,22 @@ def train(
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    venv = make_vec_env(
-        env_id,
-        n_envs=n_envs,
-        seed=seed,
-        env_kwargs=env_kwargs,
-        monitor_dir=str(out / "monitor"),
-        monitor_kwargs={"info_keywords": INFO_KEYWORDS},
-        wrapper_class=_wrapper_class(wrappers),
-    )
+    pipe = BatchPipeline(wrappers)
+    commit_vec = _commit_vectorized(env_id, env_kwargs, pipe, frame_stack)
+    if commit_vec:
+        from .commit import CommitVecEnv
+
+        venv = CommitVecEnv(env_id, env_kwargs, n_envs, pipe, seed)
+    else:
+        venv = make_vec_env(
+            env_id,
+            n_envs=n_envs,
+            seed=seed,
+            env_kwargs=env_kwargs,
+            monitor_dir=str(out / "monitor"),
+            monitor_kwargs={"info_keywords": INFO_KEYWORDS},
+            wrapper_class=_wrapper_class(wrappers),
+        )
     vn_env = None
     if norm_kw is not None:
         venv = vn_env = VecNormalize(venv, **norm_kw)
@@ -656,6 +670,11 @@ def train(
             "normalize": norm_kw,
             "env_wrapper": [{p: kw} for p, kw in wrappers],
             "frame_stack": frame_stack,
+            "training_env": (
+                {"kind": "commit_vector", "first_unit_seed": commit_units(seed, 0, 1)[0]}
+                if commit_vec
+                else {"kind": "make_vec_env", "first_reset_seed": seed}
+            ),
             "env_kwargs": env_kwargs,
             "hyperparams": {k: v for k, v in hp.items() if k not in ("env_kwargs",)},
             "hyperparams_path": str(hyperparams_path) if hyperparams_path else None,
@@ -682,6 +701,22 @@ def train(
     finally:
         venv.close()
     return out
+
+
+def _commit_vectorized(env_id, env_kwargs, pipeline, frame_stack) -> bool:
+    """Whether a run trains on :class:`agents.commit.CommitVecEnv`: a
+    :class:`agents.policies.ProbeThenCommit` run of an id with a vector entry point at
+    surrogate fidelity (otherwise the wrapped single envs of ``make_vec_env``)."""
+    import gymnasium as gym
+
+    if not any(p == "agents.policies.ProbeThenCommit" for p, _ in pipeline.wrappers):
+        return False
+    if frame_stack is not None:
+        raise ValueError("a ProbeThenCommit run makes one decision per unit: no frame_stack")
+    spec = gym.registry[env_id]
+    return spec.vector_entry_point is not None and (
+        dict(env_kwargs).get("fidelity", "surrogate") == "surrogate"
+    )
 
 
 def _plain(obj):

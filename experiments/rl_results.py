@@ -51,7 +51,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
 DEFAULT_ALGOS = "ppo,ppo_framestack,sac,ppo_residual"
 DEFAULT_TIMESTEPS = (
     "ppo=160000,ppo_framestack=160000,sac=40000,ppo_residual=160000,sac_residual=40000,"
-    "recurrentppo=16000"
+    "recurrentppo=16000,ppo_commit=100000"
 )
 
 
@@ -168,7 +168,11 @@ def _train_all(jobs, workers, progress):
 
 #: Relative cost of one training step of each agent on two cores (measured on the default
 #: v1 surrogate, README of the results): orders the pool's jobs, longest first.
-STEP_COST = {"ppo": 1.0, "ppo_framestack": 1.1, "a2c": 1.0, "sac": 4.0, "recurrentppo": 6.0}
+#: ``ppo_commit``'s step is one decision, a whole life (about 700 env steps, batched).
+STEP_COST = {
+    "ppo": 1.0, "ppo_framestack": 1.1, "a2c": 1.0, "sac": 4.0, "recurrentppo": 6.0,
+    "ppo_commit": 100.0,
+}  # fmt: skip
 
 
 def _cost(job):
@@ -337,6 +341,15 @@ def _throughput(algos, args, train_s, runs_dir):
     return rows
 
 
+def _first_obs_mode(runs):
+    """The observation mode of the first run's env (None without runs)."""
+    from agents.train import _read_config
+
+    for d in runs:
+        return (_read_config(d).get("env_kwargs") or {}).get("obs_mode")
+    return None
+
+
 def agent_seeds(r):
     return [k for k in r["seconds"] if k.startswith(f"full/{r['policy']}/")]
 
@@ -366,6 +379,47 @@ def _residual_base_lines(algos, out):
                        "**not the best constant tuned here**: update its hyperparameter file.")
                 )
     return lines
+
+
+def _rule_lines(out, summary, best, n_boot):
+    """With the AE rule in the table: its share of the gap, and the best agent minus the
+    rule (IQM energy, units paired, stratified bootstrap 95 % CI over the agent's seeds;
+    ``vs_ae_binned.json``)."""
+    if "ae_binned" not in summary or best is None:
+        return []
+    import numpy as np
+    import pandas as pd
+
+    from agents.evaluation.stats import iqm_difference_ci
+    from simulator.io import write_json
+
+    u = pd.read_csv(out / "units.csv")
+
+    def scores(name):
+        sub = u[u.policy == name]
+        return sub.pivot(index="run_seed", columns="unit_seed", values="energy_kwh")
+
+    a, r = scores(best), scores("ae_binned")
+    g = u[(u.policy == "ae_binned")].sort_values("unit_seed")["group"].to_numpy()
+    diff, (lo, hi) = iqm_difference_ci(
+        a[r.columns].to_numpy(), r.to_numpy(), g, rng=np.random.default_rng([0, 15, 2]),
+        n_boot=n_boot,
+    )  # fmt: skip
+    bc, orc, rule = summary.get("best_constant"), summary.get("oracle"), summary["ae_binned"]
+    gap = orc["iqm_energy_kwh"] - bc["iqm_energy_kwh"] if bc and orc else float("nan")
+    share = (rule["iqm_energy_kwh"] - bc["iqm_energy_kwh"]) / gap if bc else float("nan")
+    write_json(
+        out / "vs_ae_binned.json",
+        {"agent": best, "iqm_energy_difference_kwh": diff, "ci95": [lo, hi],
+         "ae_binned_gap_share": share, "n_boot": n_boot, "bootstrap_seed": [0, 15, 2]},
+    )  # fmt: skip
+    return [
+        f"* The AE rule (`ae_binned`, tuned on the training units, no learning): IQM energy "
+        f"{rule['iqm_energy_kwh']:.0f} kWh, {share:.0%} of the gap.",
+        f"* `{best}` minus the AE rule: {diff:+.0f} kWh IQM, 95 % CI [{lo:+.0f}, {hi:+.0f}] "
+        + ("(**above** the rule)." if lo > 0 else "(**below** the rule)." if hi < 0
+           else "(not distinguishable from the rule)."),
+    ]
 
 
 def _verdicts(summary):
@@ -485,7 +539,14 @@ def main(argv=None) -> int:
         n_boot=args.n_boot,
         progress=progress,
     )
-    summary = run_protocol(runs, n_units=args.units, out_dir=out, fidelity="surrogate", **common)
+    from agents.evaluation.baselines import BASELINES
+
+    # on features+ae the AE rule is the baseline that reads the same channel
+    ae = (args.env_kwargs.get("obs_mode") or _first_obs_mode(runs)) == "features+ae"
+    baselines = BASELINES + (("ae_binned",) if ae else ())
+    summary = run_protocol(
+        runs, baselines, n_units=args.units, out_dir=out, fidelity="surrogate", **common
+    )
     t_sur = time.time() - t0 - t_train
     retention = None
     best = _best_agent(summary)
@@ -547,6 +608,7 @@ def main(argv=None) -> int:
         "## Value of information and the checks",
         "",
         *_verdicts(summary),
+        *_rule_lines(out, summary, best, args.n_boot),
         *(_retention_verdict(retention, summary.get(best)) if retention is not None else []),
         *base_lines,
         *(

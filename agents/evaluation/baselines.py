@@ -36,6 +36,8 @@ from simulator._validation import check_range
 
 __all__ = [
     "BASELINES",
+    "OPTIONAL_BASELINES",
+    "ALL_BASELINES",
     "SetpointGrid",
     "ConstantSetpoint",
     "KnockDerating",
@@ -49,8 +51,13 @@ __all__ = [
     "DEFAULT_THRESHOLDS",
 ]
 
-#: Baseline names of the protocol.
+#: Baseline names of the protocol (its default set).
 BASELINES = ("best_constant", "threshold", "oracle", "random")
+#: Baselines the protocol runs when asked: ``ae_binned`` needs ``obs_mode="features+ae"``
+#: and ``best_constant`` (its probe set-point).
+OPTIONAL_BASELINES = ("ae_binned",)
+#: Every name the protocol accepts, in its table order.
+ALL_BASELINES = BASELINES + OPTIONAL_BASELINES
 
 #: Knock-ratio thresholds of the threshold tuning grid [-]: healthy bearings read about
 #: 1 (single records 0.9-1.2, ``agents.policies``); 1.5 is the packaged default.
@@ -221,8 +228,7 @@ class AEBinnedSetpoint:
                 f"make {self.edges.size + 1} bins"
             )
         self.name = name
-        #: each unit's mean probe reading [dB] (NaN until its probe ends)
-        self.probe_level = None
+        self._probe = None
 
     def start(self, env, unit_seeds) -> None:
         u = getattr(env, "unwrapped", env)
@@ -231,24 +237,27 @@ class AEBinnedSetpoint:
                 f"the ae_binned rule reads the acoustic-emission column: it needs "
                 f"obs_mode='features+ae', got obs_mode={getattr(u, 'obs_mode', None)!r}"
             )
-        n = len(unit_seeds)
-        self._bins = np.stack([_action(env, *sp) for sp in self.setpoints])
-        self._k = np.zeros(n, dtype=np.int64)  # actions taken
-        self._sum = np.zeros(n)
-        self._a = np.tile(_action(env, *self.probe), (n, 1))  # the probe, until committed
-        self.probe_level = np.full(n, np.nan)
+        from agents.policies import ProbeCommitBatch
+
+        bins = np.stack([_action(env, *sp) for sp in self.setpoints])
+        self._probe = ProbeCommitBatch(
+            _action(env, *self.probe),
+            self.probe_steps,
+            lambda idx, mean: bins[np.searchsorted(self.edges, mean[:, -1], side="right")],
+        )
+        self._probe.start(len(unit_seeds))
+
+    @property
+    def probe_level(self):
+        """Each unit's mean probe reading [dB] (NaN until its probe ends; None before
+        :meth:`start`)."""
+        p = getattr(self, "_probe", None)
+        if p is None:
+            return None
+        return p.mean[:, -1].copy() if p.mean is not None else np.full(p._k.size, np.nan)
 
     def act(self, obs, info=None):
-        ae = np.asarray(obs, dtype=np.float64)[:, -1]
-        probing = (self._k >= 1) & (self._k <= self.probe_steps)
-        self._sum[probing] += ae[probing]
-        done = self._k == self.probe_steps
-        if done.any():
-            lv = self._sum[done] / self.probe_steps
-            self.probe_level[done] = lv
-            self._a[done] = self._bins[np.searchsorted(self.edges, lv, side="right")]
-        self._k += 1
-        return self._a.copy()
+        return self._probe.act(obs)
 
     def __repr__(self):
         return (

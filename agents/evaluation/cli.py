@@ -15,13 +15,13 @@ __all__ = ["add_evaluate_parser", "cmd_evaluate"]
 
 
 def _baselines(text):
-    from .baselines import BASELINES
+    from .baselines import ALL_BASELINES
 
     names = [s.strip() for s in text.split(",") if s.strip()] if text else []
-    bad = [n for n in names if n not in BASELINES]
+    bad = [n for n in names if n not in ALL_BASELINES]
     if bad:
         raise argparse.ArgumentTypeError(
-            f"--baselines: {bad} not allowed; choose from {','.join(BASELINES)} (or 'none')"
+            f"--baselines: {bad} not allowed; choose from {','.join(ALL_BASELINES)} (or 'none')"
         )
     return names
 
@@ -53,7 +53,8 @@ def add_evaluate_parser(subparsers):
         "--baselines",
         type=lambda t: [] if t == "none" else _baselines(t),
         default=list(BASELINES),
-        help=f"comma-separated subset of {','.join(BASELINES)}, or 'none' (default: all)",
+        help=f"comma-separated subset of {','.join(BASELINES)} (and ae_binned with "
+        "obs_mode features+ae), or 'none' (default: the four)",
     )
     p.add_argument(
         "--units",

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .baselines import BASELINES, DEFAULT_THRESHOLDS, SetpointGrid
+from .baselines import ALL_BASELINES, BASELINES, DEFAULT_THRESHOLDS, SetpointGrid
 
 __all__ = [
     "HELD_OUT_SEED_START",
@@ -287,8 +287,11 @@ def run_protocol(
         Run folders of :func:`agents.train.train` (grouped by algorithm; each folder is
         one training seed).
     baselines : sequence of str
-        Names of :data:`agents.evaluation.baselines.BASELINES`. The improvement and
-        probability of improvement need ``best_constant``.
+        Names of :data:`agents.evaluation.baselines.ALL_BASELINES` (default the four of
+        ``BASELINES``). The improvement and probability of improvement need
+        ``best_constant``; ``ae_binned`` (the AE rule, tuned on the training units with
+        the best constant as its probe, 4 steps: ``tune_ae_binned``) needs it too and
+        ``obs_mode="features+ae"``.
     n_units : int
         Held-out units, seeds from :data:`HELD_OUT_SEED_START` (>= 1; the protocol's
         results use >= 100 on the surrogate, >= 20 with ``fidelity="full"``).
@@ -333,7 +336,9 @@ def run_protocol(
 
     check_choice("fidelity", fidelity, FIDELITIES)
     for b in baselines:
-        check_choice("baselines", b, BASELINES)
+        check_choice("baselines", b, ALL_BASELINES)
+    if "ae_binned" in baselines and "best_constant" not in baselines:
+        raise ValueError("baselines: ae_binned probes at the best constant: add best_constant")
     n_units = int(check_range("n_units", n_units, 1, 10**6))
     n_train_units = int(check_range("n_train_units", n_train_units, 1, 10**6))
     n_trajectories = int(check_range("n_trajectories", n_trajectories, 0, n_units))
@@ -414,6 +419,20 @@ def run_protocol(
                 "chosen_on": "surrogate",
             }
             record("oracle", 0, pol)
+        if "ae_binned" in baselines:
+            from .baselines import tune_ae_binned
+
+            bc = (tuned["best_constant"]["speed_rpm"], tuned["best_constant"]["load_nm"])
+            pol, rec = tune_ae_binned(sur, tr_seeds, bc, grid=grid, progress=progress)
+            write_json(out / "tuning_ae_binned.json", rec)
+            tuned["ae_binned"] = {
+                "probe": rec["probe"],
+                "probe_steps": rec["probe_steps"],
+                "n_bins": rec["n_bins"],
+                "edges_db": rec["edges_db"],
+                "bin_setpoints": rec["bin_setpoints"],
+            }
+            record("ae_binned", 0, pol)
         if "random" in baselines:
             tuned["random"] = {"seed": seed}
             record("random", 0, UniformRandom(seed))
@@ -436,7 +455,7 @@ def run_protocol(
         ref = units[units.policy == "best_constant"].sort_values("unit_seed")
         ref = ref["energy_kwh"].to_numpy()[None, :]
     rows = []
-    order = [b for b in BASELINES if b in baselines] + list(agents)
+    order = [b for b in ALL_BASELINES if b in baselines] + list(agents)
     for name in order:
         sub = units[units.policy == name]
         piv = sub.pivot(index="run_seed", columns="unit_seed", values="energy_kwh")

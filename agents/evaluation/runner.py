@@ -399,7 +399,11 @@ class SB3Policy:
     pipeline : agents.policies.BatchPipeline, optional
         The run's env wrappers as batch maps (observation before normalisation, action
         after the model), bound to the env at :meth:`start`; it replaces
-        ``action_table`` when given.
+        ``action_table`` when given. A run trained with
+        :class:`agents.policies.ProbeThenCommit` probes: each unit runs the probe
+        set-point for the probe's steps, the model sees the mean of the observations after
+        them (:func:`agents.policies.probe_mean`, as the wrapper does) once, and the unit
+        holds the model's action from then on.
     """
 
     def __init__(
@@ -424,9 +428,17 @@ class SB3Policy:
     def start(self, env, unit_seeds) -> None:
         if self.pipeline is not None:
             self.pipeline.bind(env)
+            if self.pipeline.commit is not None and self.frame_stack is not None:
+                raise ValueError("a ProbeThenCommit run cannot also stack frames")
         self._state = None
         self._start = np.ones(len(unit_seeds), dtype=bool)
         self._stack = None
+        self._probe = None
+        if self.pipeline is not None and self.pipeline.commit is not None:
+            from agents.policies import ProbeCommitBatch
+
+            self._probe = ProbeCommitBatch(*self.pipeline.commit, self._commit)
+            self._probe.start(len(unit_seeds))
 
     def _stacked(self, x):
         if self.frame_stack is None:
@@ -438,8 +450,24 @@ class SB3Policy:
         self._stack[:, -d:] = x
         return self._stack
 
+    def _predict(self, x):
+        if self.vecnormalize is not None:
+            x = self.vecnormalize.normalize_obs(x)
+        action, self._state = self.model.predict(
+            x, state=self._state, episode_start=self._start, deterministic=self.deterministic
+        )
+        return self.pipeline.action(action)
+
+    def _commit(self, idx, mean):
+        from agents.policies import probe_mean
+
+        self._start = np.ones(idx.size, dtype=bool)
+        return self._predict(probe_mean(mean, 1, np.float32))
+
     def act(self, obs, info=None):
         x = np.asarray(obs, dtype=np.float32)
+        if self._probe is not None:
+            return self._probe.act(x)
         if self.pipeline is not None:
             x = self.pipeline.observation(x, info)
         if self.vecnormalize is not None:

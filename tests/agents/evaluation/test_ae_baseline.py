@@ -110,3 +110,42 @@ def test_ae_rule_beats_the_best_constant_on_held_out_units():
     )  # fmt: skip
     assert ci[0] > 0.0
     assert a["failed"].mean() <= b["failed"].mean()
+
+
+def test_protocol_runs_the_rule_as_tuned_here(coarse_env, tmp_path):
+    """``run_protocol(..., baselines=(..., "ae_binned"))`` probes at the best constant it
+    tuned and records the rule ``tune_ae_binned`` gives on the same training units (the
+    same edges and set-points), and the held-out row is that rule's run: identical
+    per-unit energies. Without ``best_constant`` it refuses."""
+    from agents.evaluation.protocol import held_out_seeds, run_protocol, train_seeds
+
+    kw = {**COARSE, **AE, "max_episode_steps": 120}
+    grid = SetpointGrid(2, 2)
+    out = tmp_path / "p"
+    run_protocol(
+        (), ("best_constant", "ae_binned"), n_units=6, out_dir=out, env_id=ENV_V1,
+        env_kwargs=kw, n_train_units=10, grid=grid, n_trajectories=0, n_boot=200,
+        figures=False,
+    )  # fmt: skip
+    import json
+
+    import pandas as pd
+
+    tuned = json.loads((out / "baselines.json").read_text())
+    bc = tuned["best_constant"]
+    r = UnitRunner(ENV_V1, kw)
+    try:
+        pol, rec = tune_ae_binned(
+            r, train_seeds(10), (bc["speed_rpm"], bc["load_nm"]), grid=grid
+        )
+        want, _ = r.run(held_out_seeds(6), pol)
+    finally:
+        r.close()
+    assert tuned["ae_binned"]["probe"] == [bc["speed_rpm"], bc["load_nm"]]
+    assert tuned["ae_binned"]["edges_db"] == rec["edges_db"]
+    assert tuned["ae_binned"]["bin_setpoints"] == rec["bin_setpoints"]
+    units = pd.read_csv(out / "units.csv")
+    got = units[units.policy == "ae_binned"].sort_values("unit_seed")
+    np.testing.assert_array_equal(got["energy_kwh"].to_numpy(), want["energy_kwh"].to_numpy())
+    with pytest.raises(ValueError, match="add best_constant"):
+        run_protocol((), ("ae_binned",), out_dir=tmp_path / "q", env_kwargs=kw)

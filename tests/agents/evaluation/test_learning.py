@@ -72,3 +72,47 @@ def test_ppo_beats_random_other_seeds(eval_runner, tmp_path, seed):
     )
     diff, (lo, hi) = _margin(eval_runner, d, seed)
     assert lo > 0.0, f"IQM return gain over random {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+#: ppo_commit's learning check: features+ae on the coarse table, 200-step lives (5000 h)
+COMMIT_KW = {**COARSE, "obs_mode": "features+ae", "max_episode_steps": 200}
+COMMIT_UNITS = list(range(900_000, 900_100))
+
+
+def _commit_margin(tmp_path, seed):
+    """IQM return of a 4096-decision ``ppo_commit`` run minus that of its own starting
+    point, the best constant 1875 rpm / 80 N m, on 100 fixed units (paired), with the
+    stratified bootstrap 95 % CI."""
+    from agents.evaluation.baselines import ConstantSetpoint
+
+    r = UnitRunner(ENV_V1, COMMIT_KW)
+    try:
+        d = train(
+            "ppo_commit", env_id=ENV_V1, n_timesteps=4096, seed=seed, out_dir=tmp_path,
+            env_kwargs_override=COMMIT_KW,
+        )  # fmt: skip
+        agent, _, _ = load_agent(d, env=r.single_env())
+        ag, _ = r.run(COMMIT_UNITS, agent.batched())
+        bc, _ = r.run(COMMIT_UNITS, ConstantSetpoint(1875.0, 80.0))
+    finally:
+        r.close()
+    return iqm_difference_ci(
+        ag["return_kwh"].to_numpy(),
+        bc["return_kwh"].to_numpy(),
+        rng=np.random.default_rng(seed),
+        n_boot=2000,
+    )
+
+
+def test_ppo_commit_beats_its_starting_point(coarse_env, tmp_path):
+    """Probe, then commit (``ppo_commit``, features+ae): a fresh policy's deterministic
+    action is the residual base, 1875 rpm / 80 N m, so on these units the untrained agent
+    *is* that constant; after 4096 decisions (4 PPO updates of 256 units x 4; about 12 s
+    here) it must beat it beyond the noise: the CI of the IQM return gain (units paired)
+    excludes 0. Measured (shared 2-core machine, coarse table) for training seeds 0, 1,
+    2: +14,189 [+3,659, +26,074], +14,508 [+4,216, +26,057], +14,356 [+4,377, +25,748]
+    kWh (the constant fails 52 of these 100 short lives, the agent 3-5): the lower
+    bounds sit about 4,000 kWh above zero. The full-scale result (held out, 5 seeds,
+    against the tuned AE rule and the oracle) is ``experiments/results/rl-commit/``."""
+    diff, (lo, hi) = _commit_margin(tmp_path, 0)
+    assert lo > 0.0, f"IQM return gain over the start {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"

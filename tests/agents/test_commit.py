@@ -1,0 +1,156 @@
+"""Probe, then commit (``ppo_commit``): the one-decision env and its batched twin.
+
+The contract checked here is an identity, so the tolerances are exact: the vector env
+equals the single env bit for bit (``envs.vector``), hence the batched training env
+(:class:`agents.commit.CommitVecEnv`) must give the wrapped single env's
+(:class:`agents.policies.ProbeThenCommit`) observations, returns and energies exactly,
+and the evaluation's batched agent must hand the env the actions the trained model
+gives the wrapper.
+"""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents.commit import COMMIT_SEED_START, COMMIT_SEEDS_PER_RUN, CommitVecEnv, commit_units
+from agents.evaluation.protocol import HELD_OUT_SEED_START
+from agents.evaluation.runner import UnitRunner
+from agents.policies import BatchPipeline, ProbeThenCommit, ResidualSetpointActions
+from agents.train import load_agent, load_hyperparams, train
+from tests.agents.conftest import COARSE
+
+ENV = "bigend/BearingWear-v1"
+#: features+ae on the coarse table, 60-step lives (1500 h): whole lives in a test
+KW = {**COARSE, "obs_mode": "features+ae", "max_episode_steps": 60}
+#: the packaged run's wrappers: probe 4 steps at 1875 rpm / 80 N m, residual of scale 1
+WRAPPERS = [
+    ("agents.policies.ProbeThenCommit", {"speed_rpm": 1875.0, "load_nm": 80.0, "probe_steps": 4}),
+    ("agents.policies.ResidualSetpointActions", {"speed_rpm": 1875.0, "load_nm": 80.0, "scale": 1.0}),
+]  # fmt: skip
+#: commit actions spanning the box (the residual reaches every corner from the base)
+ACTIONS = np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0], [0.7, -0.3]], dtype=np.float32)
+
+
+def _wrapped(**kw):
+    env = gym.make(ENV, **{**KW, **kw})
+    return ResidualSetpointActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 1875.0, 80.0, 1.0)
+
+
+def test_packaged_hyperparams_use_the_wrappers_tested_here():
+    hp = load_hyperparams("ppo_commit")
+    got = [(next(iter(w)), dict(next(iter(w.values())))) for w in hp["env_wrapper"]]
+    assert got == WRAPPERS
+    assert hp["env_kwargs"]["obs_mode"] == "features+ae"
+
+
+def test_units_are_disjoint_from_the_protocols_ranges():
+    """Training units of seed s start at 2,000,000 + 10^7 s: above the held-out range
+    (10^6 + k, k < 10^6 as the CLI allows) and apart from every other seed's block."""
+    assert COMMIT_SEED_START >= HELD_OUT_SEED_START + 10**6
+    assert commit_units(0, 0, 3) == [COMMIT_SEED_START + k for k in range(3)]
+    assert commit_units(2, 5, 1) == [COMMIT_SEED_START + 2 * COMMIT_SEEDS_PER_RUN + 5]
+    with pytest.raises(ValueError, match="training units"):
+        commit_units(0, COMMIT_SEEDS_PER_RUN - 1, 2)
+
+
+def test_commit_vec_env_equals_the_wrapped_single_env(coarse_env):
+    """Two batches of 4 units: each observation is the wrapper's probe mean of the same
+    unit bit for bit, each reward its whole-life return, ``energy_kwh`` its energy, and
+    the second batch holds the next four units."""
+    venv = CommitVecEnv(ENV, KW, 4, BatchPipeline(WRAPPERS), seed=1)
+    single = _wrapped()
+    try:
+        obs = venv.reset()
+        for batch in range(2):
+            seeds = commit_units(1, 4 * batch, 4)
+            venv.step_async(ACTIONS)
+            nxt, rew, done, infos = venv.step_wait()
+            assert done.all() and [i["unit_seed"] for i in infos] == seeds
+            for i, s in enumerate(seeds):
+                o, _ = single.reset(seed=s)
+                np.testing.assert_array_equal(obs[i], o)
+                _, r, term, trunc, info = single.step(ACTIONS[i])
+                assert term and not trunc
+                assert rew[i] == np.float32(r)
+                assert infos[i]["energy_kwh"] == info["energy_kwh"]
+                assert infos[i]["episode"]["r"] == r
+            obs = nxt
+    finally:
+        venv.close()
+        single.close()
+
+
+def test_wrapper_holds_the_probe_then_the_action(coarse_env):
+    """The unit runs the probe set-point for exactly ``probe_steps`` steps, then the
+    committed set-point to the end of its life (read back from the env's ``info``)."""
+    env = gym.make(ENV, **KW)
+    seen = []
+
+    class Spy(gym.Wrapper):
+        def step(self, a):
+            out = super().step(a)
+            seen.append((out[4]["speed_rpm"], out[4]["load_nm"]))
+            return out
+
+    w = ResidualSetpointActions(ProbeThenCommit(Spy(env), 1875.0, 80.0, 4), 1875.0, 80.0, 1.0)
+    w.reset(seed=7)
+    _, _, _, _, info = w.step(np.array([1.0, -1.0], np.float32))
+    # residual +1 speed from 1875 rpm reaches 2625 rpm; -1 load from 80 N m reaches 50
+    assert seen[:4] == [(1875.0, 80.0)] * 4
+    assert set(seen[4:]) == {(2625.0, 50.0)}
+    assert len(seen) > 4
+
+
+def test_pipeline_refuses_what_the_batch_cannot_replay():
+    with pytest.raises(ValueError, match="first"):
+        BatchPipeline(WRAPPERS[::-1])
+    with pytest.raises(ValueError, match="observation wrapper"):
+        BatchPipeline([*WRAPPERS, ("agents.policies.ServiceHoursObservation", {})])
+
+
+def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path):
+    """A tiny ``ppo_commit`` run (8 decisions) reloads, and the evaluation's batched agent
+    on the vector env gives each unit what the model's action on the wrapper's probe
+    observation gives the single env. The model's float32 matrix products sum in a
+    batch-size-dependent order, so actions may differ by a few ulp: the same
+    failures, lives and energies equal to float32 rounding (rtol 1e-5, 100 float32 eps)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    kw = dict(KW)
+    d = train(
+        "ppo_commit",
+        env_id=ENV,
+        n_timesteps=8,
+        seed=0,
+        out_dir=tmp_path,
+        env_kwargs_override=kw,
+        hyperparams_path=_small_hp(tmp_path),
+    )
+    agent, env, cfg = load_agent(d)
+    assert cfg["training_env"] == {"kind": "commit_vector", "first_unit_seed": COMMIT_SEED_START}
+    units = [HELD_OUT_SEED_START + k for k in range(3)]
+    r = UnitRunner(ENV, cfg["env_kwargs"])
+    vec, _ = r.run(units, agent.batched())
+    r.close()
+    venv = VecNormalize.load(str(d / "vecnormalize.pkl"), DummyVecEnv([_wrapped]))
+    venv.training = False
+    w = _wrapped()
+    for k, s in enumerate(units):
+        o, _ = w.reset(seed=s)
+        a, _ = agent.model.predict(venv.normalize_obs(o[None]), deterministic=True)
+        _, ret, _, _, info = w.step(a[0])
+        row = vec.iloc[k]
+        assert row["failed"] == (info["failure"] is not None)
+        np.testing.assert_allclose(row["life_h"], info["operating_hours"], rtol=1e-5)
+        np.testing.assert_allclose(row["energy_kwh"], info["energy_kwh"], rtol=1e-5)
+    w.close()
+
+
+def _small_hp(tmp_path):
+    import yaml
+
+    hp = load_hyperparams("ppo_commit")
+    hp.update(n_envs=4, n_steps=2, batch_size=8, n_epochs=1)
+    p = tmp_path / "ppo_commit_small.yml"
+    p.write_text(yaml.safe_dump({ENV: hp}))
+    return p
