@@ -741,6 +741,11 @@ class ProbeCommitBatch:
         self._held = np.tile(self.probe, (int(n), 1))
         self.mean = None
 
+    @property
+    def held(self) -> np.ndarray:
+        """``(n, 2)`` each unit's current action (the probe until it commits)."""
+        return self._held.copy()
+
     def act(self, obs) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float64)
         if self._sum is None:

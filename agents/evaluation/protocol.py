@@ -9,6 +9,8 @@ range                      use                                constant
 ``10_000 ..``              baseline tuning (training units)   :data:`TRAIN_SEED_START`
 ``500_000 ..``             validation during training         ``agents.train.EVAL_SEED_START``
 ``1_000_000 ..``           held-out evaluation units          :data:`HELD_OUT_SEED_START`
+``2_000_000 + 10**7 k ..`` a probe-then-commit run's training ``agents.commit.commit_units``
+                           units (training seed ``k``)
 =========================  =================================  =========================
 
 :func:`run_protocol` tunes the baselines on the training units (always on the surrogate:

@@ -424,6 +424,7 @@ class SB3Policy:
         self._state = None
         self._start = None
         self._stack = None
+        self.probe = None
 
     def start(self, env, unit_seeds) -> None:
         if self.pipeline is not None:
@@ -433,12 +434,14 @@ class SB3Policy:
         self._state = None
         self._start = np.ones(len(unit_seeds), dtype=bool)
         self._stack = None
-        self._probe = None
+        #: the probe-then-commit state of a ProbeThenCommit run
+        #: (:class:`agents.policies.ProbeCommitBatch`: ``mean``, ``held``), else None
+        self.probe = None
         if self.pipeline is not None and self.pipeline.commit is not None:
             from agents.policies import ProbeCommitBatch
 
-            self._probe = ProbeCommitBatch(*self.pipeline.commit, self._commit)
-            self._probe.start(len(unit_seeds))
+            self.probe = ProbeCommitBatch(*self.pipeline.commit, self._commit)
+            self.probe.start(len(unit_seeds))
 
     def _stacked(self, x):
         if self.frame_stack is None:
@@ -466,8 +469,8 @@ class SB3Policy:
 
     def act(self, obs, info=None):
         x = np.asarray(obs, dtype=np.float32)
-        if self._probe is not None:
-            return self._probe.act(x)
+        if self.probe is not None:
+            return self.probe.act(x)
         if self.pipeline is not None:
             x = self.pipeline.observation(x, info)
         if self.vecnormalize is not None:
