@@ -635,7 +635,13 @@ def main(argv=None) -> int:
         *_throughput(algos, args, train_s, runs_dir),
         "",
         f"Runs trained {args.workers} at a time on the 2 cores (each single-threaded); the "
-        "times include each run's periodic validation.",
+        "times include each run's periodic validation."
+        + (
+            " A `ppo_commit` step is one decision, a unit's whole life (its units run 256 at a "
+            "time in the vector env: `agents.commit`)."
+            if "ppo_commit" in algos
+            else ""
+        ),
         "",
         "## KPI table (surrogate)",
         "",

@@ -116,3 +116,11 @@ def test_ppo_commit_beats_its_starting_point(coarse_env, tmp_path):
     against the tuned AE rule and the oracle) is ``experiments/results/rl-commit/``."""
     diff, (lo, hi) = _commit_margin(tmp_path, 0)
     assert lo > 0.0, f"IQM return gain over the start {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_ppo_commit_beats_its_starting_point_other_seeds(coarse_env, tmp_path, seed):
+    """The same for training seeds 1 and 2 (robustness across seeds)."""
+    diff, (lo, hi) = _commit_margin(tmp_path, seed)
+    assert lo > 0.0, f"IQM return gain over the start {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
