@@ -110,9 +110,9 @@ def test_ppo_commit_beats_its_starting_point(coarse_env, tmp_path):
     *is* that constant; after 4096 decisions (4 PPO updates of 256 units x 4; about 12 s
     here) it must beat it beyond the noise: the CI of the IQM return gain (units paired)
     excludes 0. Measured (shared 2-core machine, coarse table) for training seeds 0, 1,
-    2: +14,189 [+3,659, +26,074], +14,508 [+4,216, +26,057], +14,356 [+4,377, +25,748]
+    2: +14,189 [+3,659, +26,074], +14,508 [+4,043, +26,429], +14,356 [+3,306, +25,365]
     kWh (the constant fails 52 of these 100 short lives, the agent 3-5): the lower
-    bounds sit about 4,000 kWh above zero. The full-scale result (held out, 5 seeds,
+    bounds sit 3,300-4,000 kWh above zero. The full-scale result (held out, 5 seeds,
     against the tuned AE rule and the oracle) is ``experiments/results/rl-commit/``."""
     diff, (lo, hi) = _commit_margin(tmp_path, 0)
     assert lo > 0.0, f"IQM return gain over the start {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
