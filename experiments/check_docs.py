@@ -862,6 +862,19 @@ def _rl_voi(ctx, name):
     }[q]
 
 
+RLC = "experiments/results/rl-commit"
+
+
+@keys(("rlc.gap_closed_pct.ppo_commit", "rlc.gap_closed_pct.ae_binned"), "file")
+def _rlc_gap(ctx, name):
+    """Share of the best-constant-to-oracle IQM gap that a policy of the probe-then-commit
+    results closes [%] (``experiments/results/rl-commit/summary.json``)."""
+    s = ctx.json(f"{RLC}/summary.json")
+    bc = s["best_constant"]["iqm_energy_kwh"]
+    voi = s["oracle"]["iqm_energy_kwh"] - bc
+    return 100.0 * (s[name.rsplit(".", 1)[1]]["iqm_energy_kwh"] - bc) / voi
+
+
 @key("rl.threshold_gain_kwh", "file")
 def _rl_threshold(ctx):
     """IQM gain of the threshold baseline over the best constant [kWh]."""
@@ -989,6 +1002,16 @@ def _frame_stack(ctx):
 
     with open(os.path.join(ROOT, "agents", "hyperparams", "ppo_framestack.yml")) as f:
         return yaml.safe_load(f)["bigend/BearingWear-v1"]["frame_stack"]
+
+
+@keys(("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs"), "code")
+def _commit_hp(ctx, name):
+    """Decisions per run and units per batch of the v1 block of
+    ``agents/hyperparams/ppo_commit.yml``."""
+    import yaml
+
+    with open(os.path.join(ROOT, "agents", "hyperparams", "ppo_commit.yml")) as f:
+        return float(yaml.safe_load(f)["bigend/BearingWear-v1"][name.rsplit(".", 1)[1]])
 
 
 @key("eval.thresholds", "code")

@@ -198,7 +198,14 @@ def _full_job(job):
     t = time.time()
     runner = UnitRunner(job["env_id"], job["env_kwargs"])
     try:
-        if job["run_dir"] is None:
+        if job.get("rule") is not None:
+            from agents.evaluation.baselines import AEBinnedSetpoint
+
+            r = job["rule"]
+            pol = AEBinnedSetpoint(
+                r["probe"], r["probe_steps"], r["edges_db"], r["bin_setpoints"], name="ae_binned"
+            )
+        elif job["run_dir"] is None:
             pol = ConstantSetpoint(*job["setpoint"], name="best_constant")
         else:
             agent, _, _ = load_agent(job["run_dir"], env=runner.single_env())
@@ -212,11 +219,12 @@ def _full_job(job):
     return df, round(time.time() - t, 1)
 
 
-def _full_fidelity(args, out, best, runs, setpoint, progress):
-    """The best agent's seeds and best_constant on the first ``--full-units`` held-out
-    units, at full fidelity and on the surrogate with the same horizon
-    (``--full-max-steps``), ``--workers`` policies at a time; the IQM improvement over
-    best_constant at each fidelity (stratified bootstrap CI) and the share kept."""
+def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
+    """The best agent's seeds and best_constant (and the tuned AE rule ``rule``, a record
+    of ``baselines.json``, when given) on the first ``--full-units`` held-out units, at
+    full fidelity and on the surrogate with the same horizon (``--full-max-steps``),
+    ``--workers`` policies at a time; the IQM improvement over best_constant at each
+    fidelity (stratified bootstrap CI) and the share kept."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
@@ -242,6 +250,9 @@ def _full_fidelity(args, out, best, runs, setpoint, progress):
         for d in agent_runs:
             seed = int(_read_config(d)["seed"])
             jobs.append({**common, "policy": best, "run_seed": seed, "run_dir": str(d)})
+        if rule is not None:
+            jobs.append({**common, "policy": "ae_binned", "run_seed": 0, "run_dir": None,
+                         "rule": rule})  # fmt: skip
     frames, secs = [], {}
     ctx = mp.get_context("spawn")
     bar = None
@@ -262,22 +273,36 @@ def _full_fidelity(args, out, best, runs, setpoint, progress):
     held = held_out_seeds(args.full_units)
     groups = unit_groups(args.env_id, base_kw, held)
     rng = np.random.default_rng([0, 15, 1])
+    import gymnasium as gym
+
+    # the episodes' own limit (the run's env kwargs, else the registration's)
+    limit = dict(_read_config(agent_runs[0]).get("env_kwargs") or {}, **(args.env_kwargs or {}))
+    limit = limit.get("max_episode_steps") or gym.registry[args.env_id].max_episode_steps
     res = {"policy": best, "n_units": args.full_units, "held_out_seeds": [held[0], held[-1]],
-           "max_episode_steps": args.full_max_steps, "seconds": secs}  # fmt: skip
-    for fid in ("surrogate", "full"):
-        u = units[units.fidelity == fid]
-        a = u[u.policy == best].pivot(index="run_seed", columns="unit_seed", values="energy_kwh")
+           "max_episode_steps": args.full_max_steps, "seconds": secs,
+           "whole_lives": bool(limit is not None and args.full_max_steps >= limit)}  # fmt: skip
+
+    def compare(u, name):
+        a = u[u.policy == name].pivot(index="run_seed", columns="unit_seed", values="energy_kwh")
         b = u[u.policy == "best_constant"].set_index("unit_seed")["energy_kwh"]
         a, b = a.reindex(columns=held).to_numpy(), b.reindex(held).to_numpy()[None, :]
         d, (lo, hi) = iqm_difference_ci(a, b, groups, rng=rng, n_boot=args.n_boot)
-        res[fid] = {
+        return {
             "iqm_energy_kwh": iqm(a),
             "best_constant_iqm_energy_kwh": iqm(b),
             "improvement_kwh": d,
             "improvement_ci95": [lo, hi],
-            "failure_rate": float(u[u.policy == best]["failed"].mean()),
+            "failure_rate": float(u[u.policy == name]["failed"].mean()),
             "best_constant_failure_rate": float(u[u.policy == "best_constant"]["failed"].mean()),
         }
+
+    for fid in ("surrogate", "full"):
+        res[fid] = compare(units[units.fidelity == fid], best)
+    if rule is not None:
+        res["ae_binned"] = {f: compare(units[units.fidelity == f], "ae_binned")
+                            for f in ("surrogate", "full")}  # fmt: skip
+        rs, rf = (res["ae_binned"][f]["improvement_kwh"] for f in ("surrogate", "full"))
+        res["ae_binned"]["retained"] = (rf / rs) if rs > 0 else None
     gs, gf = res["surrogate"]["improvement_kwh"], res["full"]["improvement_kwh"]
     res["retained"] = (gf / gs) if gs > 0 else None
     # the check needs a gain to keep: the surrogate gain's CI above zero on these units
@@ -293,7 +318,12 @@ def _retention_verdict(r, whole=None):
     kept = "n/a" if r["retained"] is None else f"{r['retained']:.1%}"
     g = r["full"]["improvement_kwh"]
     lo, hi = (whole or {}).get("improvement_vs_best_constant_ci95", (None, None))
-    if hi is not None and hi < 0:
+    if r.get("whole_lives"):
+        over = (
+            f" (these are whole lives: {r['n_units']} units are too few to resolve the gain "
+            "that the 100 units above do)"
+        )
+    elif hi is not None and hi < 0:
         over = " (and over whole episodes the agent loses to the best constant, above)"
     elif lo is not None and lo > 0:
         over = (
@@ -317,6 +347,22 @@ def _retention_verdict(r, whole=None):
                 else "."
             )
         )
+    ] + _rule_retention_line(r)
+
+
+def _rule_retention_line(r):
+    """The AE rule's full-fidelity line, where the check ran it."""
+    a = r.get("ae_binned")
+    if not a:
+        return []
+    kept = "n/a" if a["retained"] is None else f"{a['retained']:.1%}"
+    lo, hi = a["full"]["improvement_ci95"]
+    return [
+        f"* The AE rule on the same units and horizon: {a['full']['improvement_kwh']:+.0f} kWh "
+        f"IQM at full fidelity (95 % CI [{lo:+.0f}, {hi:+.0f}]) against "
+        f"{a['surrogate']['improvement_kwh']:+.0f} on the surrogate, kept {kept}; failure rate "
+        f"{a['full']['failure_rate']:.2f} at full fidelity, {a['surrogate']['failure_rate']:.2f} "
+        "on the surrogate."
     ]
 
 
@@ -551,10 +597,12 @@ def main(argv=None) -> int:
     retention = None
     best = _best_agent(summary)
     if args.full_units and best is not None:
-        bc = json.loads((out / "baselines.json").read_text())["best_constant"]
+        tuned = json.loads((out / "baselines.json").read_text())
+        bc = tuned["best_constant"]
         retention = _full_fidelity(
-            args, out, best, runs, (bc["speed_rpm"], bc["load_nm"]), progress
-        )
+            args, out, best, runs, (bc["speed_rpm"], bc["load_nm"]), progress,
+            rule=tuned.get("ae_binned"),
+        )  # fmt: skip
     wall = time.time() - t0
     t_full = wall - t_train - t_sur
     base_lines = _residual_base_lines(algos, out)

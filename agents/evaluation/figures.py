@@ -92,7 +92,9 @@ def plot_learning_curves(agents, summary=None, path=None):
         if grid.size:
             mean = np.mean([np.interp(grid, t, e) for t, e in curves if t.size], axis=0)
             ax.plot(grid, mean, color=color, lw=1.8, label=f"{name} ({len(runs)} seeds)")
-    for j, b in enumerate(("best_constant", "threshold", "oracle", "random")):
+    from .baselines import ALL_BASELINES
+
+    for j, b in enumerate(ALL_BASELINES):
         if summary and b in summary:
             ax.axhline(
                 summary[b]["iqm_energy_kwh"],
