@@ -1,12 +1,13 @@
 """Probe-then-commit training on the numpy-batched vector env: one decision per unit.
 
 A run whose ``env_wrapper`` starts with :class:`agents.policies.ProbeThenCommit` is a
-contextual bandit: each episode is one unit's whole life and one action. Stepping
-single envs through whole lives (about 700 steps each) runs about 10 units/s here;
+contextual bandit: each episode is one unit's whole life (hundreds of env steps) and
+one action, so stepping single envs through whole lives is slow.
 :class:`CommitVecEnv` runs ``n_envs`` units at once in the vector env through
-:class:`agents.evaluation.runner.UnitRunner` (about 150 units/s at 256 per batch on the
-shared 2-core machine, measured), with the same observations, actions and returns as
-the wrapped single env of the same reset seed (tested bit for bit).
+:class:`agents.evaluation.runner.UnitRunner` (the measured training rate is the budget
+table of ``experiments/results/rl-commit/README.md``), with the same observations,
+actions and returns as the wrapped single env of the same reset seed (tested bit for
+bit).
 
 Units. The training units of a commit run are explicit reset seeds, consecutive from
 ``COMMIT_SEED_START + seed * COMMIT_SEEDS_PER_RUN``: disjoint from the protocol's
@@ -21,9 +22,10 @@ runner truncated after the probe), whose mean observations are the next observat
 A unit that ends within the probe (a failure in its first ``probe_steps`` steps) returns
 its probe return whatever the action; its observation sums readings of the vector env's
 next episode after its end (the single wrapper's averages the readings it had), which
-is harmless: its reward does not depend on the action. Every sub-env is done at every step (``terminated``); ``info`` carries the Monitor's
-``episode`` record (return, length), ``energy_kwh`` (the life's energy),
-``operating_hours``, ``failure`` and ``unit_seed``.
+is harmless: its reward does not depend on the action. Every sub-env is done at every
+step (``terminated``); ``info`` carries the Monitor's ``episode`` record (return,
+length), ``energy_kwh`` (the life's energy), ``operating_hours``, ``failure`` and
+``unit_seed``.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["COMMIT_SEED_START", "COMMIT_SEEDS_PER_RUN", "CommitVecEnv", "commit_units"]
+#: ``CommitVecEnv`` is built on first access (module ``__getattr__``)
+__all__ = ["COMMIT_SEED_START", "COMMIT_SEEDS_PER_RUN", "CommitVecEnv", "commit_units"]  # noqa: F822
 
 #: First reset seed of the commit runs' training units (above every protocol range:
 #: held-out units are ``1_000_000 + k``, ``k`` < 10**6).
@@ -84,7 +87,9 @@ def _vec_env_class():
             single = self._runner.single_env()
             pipeline.bind(single)
             if pipeline.commit is None:
-                raise ValueError("CommitVecEnv needs agents.policies.ProbeThenCommit in the wrappers")
+                raise ValueError(
+                    "CommitVecEnv needs agents.policies.ProbeThenCommit in the wrappers"
+                )
             probe, m = pipeline.commit
             # the probe, then the commit's first step
             probe_kw = {**kw, "max_episode_steps": m + 1}

@@ -612,7 +612,6 @@ def hours_observation(obs, info, horizon_h: float) -> np.ndarray:
     return np.concatenate([obs, frac[:, None]], axis=1)
 
 
-
 # ---------------------------------------------------------------------- probe, then commit
 #: Steps at the probe set-point of :class:`ProbeThenCommit` (the AE rule's, 100 h at v1's
 #: 25 h steps: ``agents.evaluation.baselines.AEBinnedSetpoint``).
@@ -783,11 +782,11 @@ class BatchPipeline:
             if path == "agents.policies.SetpointGridActions":
                 self.action_table = setpoint_grid_actions(**kw)
             elif path == "agents.policies.ProbeThenCommit":
-                others = [p for p, _ in self.wrappers if p != path]
-                if k != 0 or "agents.policies.ServiceHoursObservation" in others:
+                names = [p for p, _ in self.wrappers]
+                if k != 0 or "agents.policies.ServiceHoursObservation" in names:
                     raise ValueError(
                         "agents.policies.ProbeThenCommit must be the first (innermost) "
-                        f"env_wrapper, with no observation wrapper; got {others and self.wrappers}"
+                        f"env_wrapper, with no observation wrapper; got {names}"
                     )
 
     def bind(self, env) -> BatchPipeline:

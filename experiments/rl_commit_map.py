@@ -11,7 +11,8 @@ Writes ``--results/commit_map.json`` (per unit: seed, probe level, each seed's s
 load, the rule's and the oracle's set-points) and ``--results/figures/commit_map.png``
 (commanded power, speed x load, against the probe level). The command::
 
-    python experiments/rl_commit_map.py --results experiments/results/rl-commit --runs-dir /tmp/rl-commit
+    python experiments/rl_commit_map.py --results experiments/results/rl-commit \
+        --runs-dir /tmp/rl-commit
 """
 
 from __future__ import annotations

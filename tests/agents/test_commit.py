@@ -23,10 +23,11 @@ ENV = "bigend/BearingWear-v1"
 #: features+ae on the coarse table, 60-step lives (1500 h): whole lives in a test
 KW = {**COARSE, "obs_mode": "features+ae", "max_episode_steps": 60}
 #: the packaged run's wrappers: probe 4 steps at 1875 rpm / 80 N m, residual of scale 1
+BASE = {"speed_rpm": 1875.0, "load_nm": 80.0}
 WRAPPERS = [
-    ("agents.policies.ProbeThenCommit", {"speed_rpm": 1875.0, "load_nm": 80.0, "probe_steps": 4}),
-    ("agents.policies.ResidualSetpointActions", {"speed_rpm": 1875.0, "load_nm": 80.0, "scale": 1.0}),
-]  # fmt: skip
+    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4}),
+    ("agents.policies.ResidualSetpointActions", {**BASE, "scale": 1.0}),
+]
 #: commit actions spanning the box (the residual reaches every corner from the base)
 ACTIONS = np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0], [0.7, -0.3]], dtype=np.float32)
 
