@@ -33,12 +33,17 @@ from simulator.io import write_json  # noqa: E402
 
 
 def build_parser():
-    from simulator._cli_common import _Parser
+    from simulator._cli_common import _Parser, _range
 
     p = _Parser(prog="rl_commit_map", description=__doc__.split("\n\n")[0])
     p.add_argument("--results", required=True, help="a protocol results folder with ppo_commit")
     p.add_argument("--runs-dir", required=True, help="training runs (RUNS/ppo_commit/seed*)")
     p.add_argument("--algo", default="ppo_commit")
+    p.add_argument(
+        "--full-units", type=_range("--full-units", 0, 10**4, integer=True), default=0,
+        help="also probe the first N held-out units at full fidelity (the probe only: the "
+        "readings and the set-points each seed commits them to there; default 0)",
+    )  # fmt: skip
     return p
 
 
@@ -47,32 +52,47 @@ def _setpoints(env, actions):
     return np.array([ph.action_to_setpoint(a) for a in actions], dtype=np.float64)
 
 
-def commit_map(results: Path, runs_dir: Path, algo: str = "ppo_commit") -> dict:
-    """Per held-out unit: probe level and each run's committed set-point."""
+def commit_map(
+    results: Path, runs_dir: Path, algo: str = "ppo_commit", n_units=None, fidelity="surrogate"
+) -> dict:
+    """Per held-out unit (the first ``n_units``; default all of the protocol's): probe
+    level and each run's committed set-point, at ``fidelity`` (``"full"`` runs the probe
+    only: the episode is cut one step after the commit)."""
     from agents.evaluation.runner import UnitRunner
     from agents.train import _read_config, load_agent
 
     proto = json.loads((results / "protocol.json").read_text())
     tuned = json.loads((results / "baselines.json").read_text())
     lo, hi = proto["held_out_seeds"]
-    seeds = list(range(int(lo), int(hi) + 1))
+    seeds = list(range(int(lo), int(hi) + 1))[: n_units or None]
     runs = sorted((runs_dir / algo).glob("seed*"), key=lambda d: int(_read_config(d)["seed"]))
     if not runs:
         raise ValueError(f"no runs under {runs_dir / algo}")
-    runner = UnitRunner(proto["env_id"], proto["env_kwargs"])
+    kw = {**proto["env_kwargs"], "fidelity": fidelity}
+    if fidelity != "surrogate":
+        from agents.policies import PROBE_STEPS
+
+        kw["max_episode_steps"] = PROBE_STEPS + 1
+    runner = UnitRunner(proto["env_id"], kw)
     level, per_seed = None, {}
     try:
         env = runner.single_env()
         for d in runs:
             agent, _, cfg = load_agent(d, env=env)
             pol = agent.batched(name=algo)
-            runner.run(seeds, pol)
-            lv = pol.probe.mean[:, -1]
+            # the single env (full fidelity) starts the policy per unit: read each unit's
+            batches = [seeds] if runner.vectorized else [[s] for s in seeds]
+            means, held = [], []
+            for b in batches:
+                runner.run(b, pol)
+                means.append(pol.probe.mean[:, -1])
+                held.append(pol.probe.held)
+            lv = np.concatenate(means)
             if level is None:
                 level = lv
             elif not np.array_equal(level, lv, equal_nan=True):
                 raise RuntimeError("probe readings differ between runs: the env is not seeded")
-            per_seed[int(cfg["seed"])] = _setpoints(env, pol.probe.held)
+            per_seed[int(cfg["seed"])] = _setpoints(env, np.concatenate(held))
     finally:
         runner.close()
     rule = tuned.get("ae_binned")
@@ -88,6 +108,41 @@ def commit_map(results: Path, runs_dir: Path, algo: str = "ppo_commit") -> dict:
         row["oracle"] = [float(v) for v in orc[str(s)]]
         units.append(row)
     return {"algo": algo, "runs": [str(d) for d in runs], "units": units, "rule": rule}
+
+
+def _compare_full(rec, res, runs_dir, args) -> dict:
+    """The first ``--full-units`` units probed at full fidelity against the surrogate:
+    per unit the two probe readings and, per seed, the two committed set-points."""
+    full = commit_map(res, runs_dir, args.algo, args.full_units, "full")
+    seeds = [k for k in full["units"][0] if k.startswith("seed")]
+    rows, d_level, d_power = [], [], []
+    for s, f in zip(rec["units"], full["units"], strict=False):
+        row = {"unit_seed": f["unit_seed"], "probe_level_db": {"surrogate": s["probe_level_db"],
+               "full": f["probe_level_db"]}}  # fmt: skip
+        d_level.append(f["probe_level_db"] - s["probe_level_db"])
+        for k in seeds:
+            row[k] = {"surrogate": s[k], "full": f[k]}
+            d_power.append(f[k][0] * f[k][1] / (s[k][0] * s[k][1]) - 1.0)
+        rows.append(row)
+    d_level, d_power = np.asarray(d_level), np.asarray(d_power)
+    changes = None
+    if rec.get("rule") is not None:
+        e = np.asarray(rec["rule"]["edges_db"])
+        lv = {f: np.array([r["probe_level_db"][f] for r in rows]) for f in ("surrogate", "full")}
+        changes = int(np.sum(np.searchsorted(e, lv["surrogate"], side="right")
+                             != np.searchsorted(e, lv["full"], side="right")))  # fmt: skip
+    return {
+        "n_units": len(rows),
+        "probe_level_difference_db": {
+            "mean": float(d_level.mean()), "abs_max": float(np.abs(d_level).max()),
+            "p05": float(np.quantile(d_level, 0.05)), "p95": float(np.quantile(d_level, 0.95)),
+        },
+        "committed_power_ratio_minus_1": {
+            "mean": float(d_power.mean()), "abs_max": float(np.abs(d_power).max()),
+        },
+        "ae_binned_bin_changes": changes,
+        "units": rows,
+    }  # fmt: skip
 
 
 def figure(rec, path: Path) -> None:
@@ -127,6 +182,8 @@ def main(argv=None) -> int:
     res = Path(args.results)
     rec = commit_map(res, Path(args.runs_dir), args.algo)
     figure(rec, res / "figures" / "commit_map.png")
+    if args.full_units:
+        rec["full_fidelity"] = _compare_full(rec, res, Path(args.runs_dir), args)
     rec["wall_s"] = round(time.time() - t0, 1)
     rec["machine"] = machine()
     rec["command"] = "python experiments/rl_commit_map.py " + " ".join(
