@@ -142,6 +142,21 @@ def setpoint_to_action(env, speed_rpm: float, load_nm: float):
     return np.clip(a, -1.0, 1.0)
 
 
+def _require_continuous(env, wrapper: str) -> None:
+    """Refuse a ``wrapper`` over an env whose actions are not the continuous set-points."""
+    kind = getattr(env.unwrapped, "action_type", "continuous")
+    if kind != "continuous":
+        raise ValueError(f"{wrapper} needs action_type='continuous', got {kind!r}")
+
+
+def _require_1d_box(env, wrapper: str) -> spaces.Box:
+    """``env``'s observation space, refused unless a 1-D ``Box``."""
+    box = env.observation_space
+    if not isinstance(box, spaces.Box) or len(box.shape) != 1:
+        raise ValueError(f"{wrapper} needs a 1-D Box observation, got {box}")
+    return box
+
+
 class Policy:
     """A fixed action, whatever the observation (the base of the open-loop baselines)."""
 
@@ -440,12 +455,7 @@ class SetpointGridActions(gym.ActionWrapper):
 
     def __init__(self, env, n_speed: int = 5, n_load: int = 5):
         super().__init__(env)
-        u = env.unwrapped
-        if getattr(u, "action_type", "continuous") != "continuous":
-            raise ValueError(
-                f"SetpointGridActions needs action_type='continuous', got "
-                f"{getattr(u, 'action_type', None)!r}"
-            )
+        _require_continuous(env, "SetpointGridActions")
         self.table = setpoint_grid_actions(n_speed, n_load)
         self.n_speed, self.n_load = int(n_speed), int(n_load)
         self.action_space = spaces.Discrete(len(self.table))
@@ -527,11 +537,7 @@ class ResidualSetpointActions(gym.ActionWrapper):
         scale: float = RESIDUAL_SCALE,
     ):  # fmt: skip
         super().__init__(env)
-        if getattr(env.unwrapped, "action_type", "continuous") != "continuous":
-            raise ValueError(
-                f"ResidualSetpointActions needs action_type='continuous', got "
-                f"{getattr(env.unwrapped, 'action_type', None)!r}"
-            )
+        _require_continuous(env, "ResidualSetpointActions")
         self.base, self.scale = residual_base(env, speed_rpm, load_nm, scale)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
@@ -563,9 +569,7 @@ class ServiceHoursObservation(gym.Wrapper):
         if horizon_h is None:
             horizon_h = mission_hours(env)
         self.horizon_h = float(check_range("horizon_h", horizon_h, 0.0, 1e7, lo_open=True))
-        box = env.observation_space
-        if not isinstance(box, spaces.Box) or len(box.shape) != 1:
-            raise ValueError(f"ServiceHoursObservation needs a 1-D Box observation, got {box}")
+        box = _require_1d_box(env, "ServiceHoursObservation")
         self.observation_space = spaces.Box(
             np.append(box.low, 0.0).astype(box.dtype),
             np.append(box.high, 2.0).astype(box.dtype),
@@ -654,19 +658,10 @@ class ProbeThenCommit(gym.Wrapper):
         self, env, speed_rpm: float = RESIDUAL_BASE[0], load_nm: float = RESIDUAL_BASE[1],
         probe_steps: int = PROBE_STEPS,
     ):  # fmt: skip
-        from simulator._validation import check_int
-
         super().__init__(env)
-        if getattr(env.unwrapped, "action_type", "continuous") != "continuous":
-            raise ValueError(
-                f"ProbeThenCommit needs action_type='continuous', got "
-                f"{getattr(env.unwrapped, 'action_type', None)!r}"
-            )
-        box = env.observation_space
-        if not isinstance(box, spaces.Box) or len(box.shape) != 1:
-            raise ValueError(f"ProbeThenCommit needs a 1-D Box observation, got {box}")
-        self.probe_action = np.asarray(setpoint_to_action(env, speed_rpm, load_nm), np.float32)
-        self.probe_steps = check_int("probe_steps", probe_steps, 1, 1000)
+        _require_continuous(env, "ProbeThenCommit")
+        _require_1d_box(env, "ProbeThenCommit")
+        self.probe_action, self.probe_steps = probe_spec(env, speed_rpm, load_nm, probe_steps)
         self._obs = None
         self._end = None
 
@@ -701,6 +696,16 @@ class ProbeThenCommit(gym.Wrapper):
         info["energy_kwh"] = self._energy
         obs, self._obs = self._obs, None
         return obs, self._reward, True, False, info
+
+
+def probe_spec(env, speed_rpm=RESIDUAL_BASE[0], load_nm=RESIDUAL_BASE[1],
+               probe_steps=PROBE_STEPS):  # fmt: skip
+    """``(probe action, probe_steps)`` of a probe in ``env``: the normalised action of the
+    set-point (refused outside the env's ranges, float32) and the steps, in [1, 1000]."""
+    from simulator._validation import check_int
+
+    a = np.asarray(setpoint_to_action(env, speed_rpm, load_nm), dtype=np.float32)
+    return a, check_int("probe_steps", probe_steps, 1, 1000)
 
 
 def probe_mean(total, n, dtype) -> np.ndarray:
@@ -807,16 +812,7 @@ class BatchPipeline:
                     h = mission_hours(env)
                 self._obs_maps.append(lambda o, i, h=float(h): hours_observation(o, i, h))
             elif path == "agents.policies.ProbeThenCommit":
-                w = dict(kw)
-                a = setpoint_to_action(
-                    env, w.pop("speed_rpm", RESIDUAL_BASE[0]), w.pop("load_nm", RESIDUAL_BASE[1])
-                )
-                from simulator._validation import check_int
-
-                m = check_int("probe_steps", w.pop("probe_steps", PROBE_STEPS), 1, 1000)
-                if w:
-                    raise ValueError(f"ProbeThenCommit: unknown argument(s) {sorted(w)}")
-                self.commit = (np.asarray(a, dtype=np.float32), m)
+                self.commit = probe_spec(env, **kw)
             else:
                 raise ValueError(f"env_wrapper {path!r} has no batch map")
         return self
