@@ -47,9 +47,15 @@ def _margin(runner, run_dir, seed):
     agent, _, _ = load_agent(run_dir, env=runner.single_env())
     ppo, _ = runner.run(UNITS, SB3Policy(agent.model, agent.vecnormalize))
     rnd, _ = runner.run(UNITS, UniformRandom(0))
+    return _return_gain(ppo, rnd, seed)
+
+
+def _return_gain(x, y, seed):
+    """IQM return of the per-unit table ``x`` minus ``y`` (units paired) and the stratified
+    bootstrap 95 % CI, 2000 replicates seeded by ``seed``."""
     return iqm_difference_ci(
-        ppo["return_kwh"].to_numpy(),
-        rnd["return_kwh"].to_numpy(),
+        x["return_kwh"].to_numpy(),
+        y["return_kwh"].to_numpy(),
         rng=np.random.default_rng(seed),
         n_boot=2000,
     )
@@ -96,12 +102,7 @@ def _commit_margin(tmp_path, seed):
         bc, _ = r.run(COMMIT_UNITS, ConstantSetpoint(1875.0, 80.0))
     finally:
         r.close()
-    return iqm_difference_ci(
-        ag["return_kwh"].to_numpy(),
-        bc["return_kwh"].to_numpy(),
-        rng=np.random.default_rng(seed),
-        n_boot=2000,
-    )
+    return _return_gain(ag, bc, seed)
 
 
 def test_ppo_commit_beats_its_starting_point(coarse_env, tmp_path):
