@@ -240,6 +240,8 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
     agent_runs = [d for d in runs if d.parent.name == best]
     base_kw = dict(_read_config(agent_runs[0]).get("env_kwargs") or {})
     base_kw.update(args.env_kwargs or {})
+    # the episodes' own limit (the run's env kwargs, else the registration's)
+    own_limit = base_kw.get("max_episode_steps")
     base_kw["max_episode_steps"] = args.full_max_steps
     jobs = []
     for fid in ("full", "surrogate"):
@@ -275,9 +277,7 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
     rng = np.random.default_rng([0, 15, 1])
     import gymnasium as gym
 
-    # the episodes' own limit (the run's env kwargs, else the registration's)
-    limit = dict(_read_config(agent_runs[0]).get("env_kwargs") or {}, **(args.env_kwargs or {}))
-    limit = limit.get("max_episode_steps") or gym.registry[args.env_id].max_episode_steps
+    limit = own_limit or gym.registry[args.env_id].max_episode_steps
     res = {"policy": best, "n_units": args.full_units, "held_out_seeds": [held[0], held[-1]],
            "max_episode_steps": args.full_max_steps, "seconds": secs,
            "whole_lives": bool(limit is not None and args.full_max_steps >= limit)}  # fmt: skip
