@@ -58,8 +58,11 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: observation (:class:`agents.policies.ServiceHoursObservation`).
 #: ``ppo_commit``: probe, then commit (:class:`agents.policies.ProbeThenCommit`): PPO on
 #: one decision per unit, the set-point for its life, from the mean probe observation.
+#: ``ppo_commit_grid``: the same decision over the 5 x 5 set-point grid
+#: (:class:`agents.policies.SetpointGridActions`, the grid the AE rule chooses from).
 VARIANTS = {
     "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
+    "ppo_commit_grid": "ppo",
 }  # fmt: skip
 
 #: Env wrappers allowed in a file's ``env_wrapper`` (rl-zoo3's key), by import path.

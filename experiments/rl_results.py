@@ -51,7 +51,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
 DEFAULT_ALGOS = "ppo,ppo_framestack,sac,ppo_residual"
 DEFAULT_TIMESTEPS = (
     "ppo=160000,ppo_framestack=160000,sac=40000,ppo_residual=160000,sac_residual=40000,"
-    "recurrentppo=16000,ppo_commit=100000"
+    "recurrentppo=16000,ppo_commit=100000,ppo_commit_grid=100000"
 )
 
 
@@ -168,10 +168,11 @@ def _train_all(jobs, workers, progress):
 
 #: Relative cost of one training step of each agent on two cores (measured on the default
 #: v1 surrogate, README of the results): orders the pool's jobs, longest first.
-#: ``ppo_commit``'s step is one decision, a whole life (about 700 env steps, batched).
+#: A ``ppo_commit`` / ``ppo_commit_grid`` step is one decision, a whole life (about 700
+#: env steps, batched).
 STEP_COST = {
     "ppo": 1.0, "ppo_framestack": 1.1, "a2c": 1.0, "sac": 4.0, "recurrentppo": 6.0,
-    "ppo_commit": 100.0,
+    "ppo_commit": 100.0, "ppo_commit_grid": 100.0,
 }  # fmt: skip
 
 
@@ -685,9 +686,9 @@ def main(argv=None) -> int:
         f"Runs trained {args.workers} at a time on the 2 cores (each single-threaded); the "
         "times include each run's periodic validation."
         + (
-            " A `ppo_commit` step is one decision, a unit's whole life (its units run 256 at a "
-            "time in the vector env: `agents.commit`)."
-            if "ppo_commit" in algos
+            " A probe-then-commit step (`ppo_commit`, `ppo_commit_grid`) is one decision, a "
+            "unit's whole life (its units run 256 at a time in the vector env: `agents.commit`)."
+            if any(a.startswith("ppo_commit") for a in algos)
             else ""
         ),
         "",

@@ -1,4 +1,5 @@
-"""Probe, then commit (``ppo_commit``): the one-decision env and its batched twin.
+"""Probe, then commit (``ppo_commit``, ``ppo_commit_grid``): the one-decision env and its
+batched twin.
 
 The contract checked here is an identity, so the tolerances are exact: the vector env
 equals the single env bit for bit (``envs.vector``), hence the batched training env
@@ -15,7 +16,12 @@ import pytest
 from agents.commit import COMMIT_SEED_START, COMMIT_SEEDS_PER_RUN, CommitVecEnv, commit_units
 from agents.evaluation.protocol import HELD_OUT_SEED_START
 from agents.evaluation.runner import UnitRunner
-from agents.policies import BatchPipeline, ProbeThenCommit, ResidualSetpointActions
+from agents.policies import (
+    BatchPipeline,
+    ProbeThenCommit,
+    ResidualSetpointActions,
+    SetpointGridActions,
+)
 from agents.train import load_agent, load_hyperparams, train
 from tests.agents.conftest import COARSE
 
@@ -28,8 +34,16 @@ WRAPPERS = [
     ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4}),
     ("agents.policies.ResidualSetpointActions", {**BASE, "scale": 1.0}),
 ]
+#: ``ppo_commit_grid``'s: the same probe, then one of the 5 x 5 grid's set-points
+GRID_WRAPPERS = [
+    WRAPPERS[0],
+    ("agents.policies.SetpointGridActions", {"n_speed": 5, "n_load": 5}),
+]
 #: commit actions spanning the box (the residual reaches every corner from the base)
 ACTIONS = np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0], [0.7, -0.3]], dtype=np.float32)
+#: grid commit actions: the corners (1500/50, 3000/110), the best constant (1875/80 is
+#: row 1 * 5 + 2) and an inner point
+GRID_ACTIONS = np.array([0, 24, 7, 13], dtype=np.int64)
 
 
 def _wrapped(**kw):
@@ -37,10 +51,23 @@ def _wrapped(**kw):
     return ResidualSetpointActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 1875.0, 80.0, 1.0)
 
 
-def test_packaged_hyperparams_use_the_wrappers_tested_here():
-    hp = load_hyperparams("ppo_commit")
+def _wrapped_grid(**kw):
+    env = gym.make(ENV, **{**KW, **kw})
+    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 5, 5)
+
+
+#: variant -> (its packaged wrappers, the single env they build, commit actions)
+VARIANTS = {
+    "ppo_commit": (WRAPPERS, _wrapped, ACTIONS),
+    "ppo_commit_grid": (GRID_WRAPPERS, _wrapped_grid, GRID_ACTIONS),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_packaged_hyperparams_use_the_wrappers_tested_here(variant):
+    hp = load_hyperparams(variant)
     got = [(next(iter(w)), dict(next(iter(w.values())))) for w in hp["env_wrapper"]]
-    assert got == WRAPPERS
+    assert got == VARIANTS[variant][0]
     assert hp["env_kwargs"]["obs_mode"] == "features+ae"
 
 
@@ -54,23 +81,26 @@ def test_units_are_disjoint_from_the_protocols_ranges():
         commit_units(0, COMMIT_SEEDS_PER_RUN - 1, 2)
 
 
-def test_commit_vec_env_equals_the_wrapped_single_env(coarse_env):
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_commit_vec_env_equals_the_wrapped_single_env(coarse_env, variant):
     """Two batches of 4 units: each observation is the wrapper's probe mean of the same
     unit bit for bit, each reward its whole-life return, ``energy_kwh`` its energy, and
-    the second batch holds the next four units."""
-    venv = CommitVecEnv(ENV, KW, 4, BatchPipeline(WRAPPERS), seed=1)
-    single = _wrapped()
+    the second batch holds the next four units (continuous residual and grid actions)."""
+    wrappers, make, actions = VARIANTS[variant]
+    venv = CommitVecEnv(ENV, KW, 4, BatchPipeline(wrappers), seed=1)
+    single = make()
     try:
+        assert venv.action_space == single.action_space
         obs = venv.reset()
         for batch in range(2):
             seeds = commit_units(1, 4 * batch, 4)
-            venv.step_async(ACTIONS)
+            venv.step_async(actions)
             nxt, rew, done, infos = venv.step_wait()
             assert done.all() and [i["unit_seed"] for i in infos] == seeds
             for i, s in enumerate(seeds):
                 o, _ = single.reset(seed=s)
                 np.testing.assert_array_equal(obs[i], o)
-                _, r, term, trunc, info = single.step(ACTIONS[i])
+                _, r, term, trunc, info = single.step(actions[i])
                 assert term and not trunc
                 assert rew[i] == np.float32(r)
                 assert infos[i]["energy_kwh"] == info["energy_kwh"]
@@ -109,23 +139,26 @@ def test_pipeline_refuses_what_the_batch_cannot_replay():
         BatchPipeline([*WRAPPERS, ("agents.policies.ServiceHoursObservation", {})])
 
 
-def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path):
-    """A tiny ``ppo_commit`` run (8 decisions) reloads, and the evaluation's batched agent
-    on the vector env gives each unit what the model's action on the wrapper's probe
-    observation gives the single env. The model's float32 matrix products sum in a
-    batch-size-dependent order, so actions may differ by a few ulp: the same
-    failures, lives and energies equal to float32 rounding (rtol 1e-5, 100 float32 eps)."""
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path, variant):
+    """A tiny run (8 decisions) reloads, and the evaluation's batched agent on the vector
+    env gives each unit what the model's action on the wrapper's probe observation gives
+    the single env. The model's float32 matrix products sum in a batch-size-dependent
+    order, so continuous actions may differ by a few ulp: the same failures, lives and
+    energies equal to float32 rounding (rtol 1e-5, 100 float32 eps); a grid index could
+    only flip on an exact tie of two logits."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+    _, make, _ = VARIANTS[variant]
     kw = dict(KW)
     d = train(
-        "ppo_commit",
+        variant,
         env_id=ENV,
         n_timesteps=8,
         seed=0,
         out_dir=tmp_path,
         env_kwargs_override=kw,
-        hyperparams_path=_small_hp(tmp_path),
+        hyperparams_path=_small_hp(tmp_path, variant),
     )
     agent, env, cfg = load_agent(d)
     assert cfg["training_env"] == {"kind": "commit_vector", "first_unit_seed": COMMIT_SEED_START}
@@ -133,9 +166,9 @@ def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path):
     r = UnitRunner(ENV, cfg["env_kwargs"])
     vec, _ = r.run(units, agent.batched())
     r.close()
-    venv = VecNormalize.load(str(d / "vecnormalize.pkl"), DummyVecEnv([_wrapped]))
+    venv = VecNormalize.load(str(d / "vecnormalize.pkl"), DummyVecEnv([make]))
     venv.training = False
-    w = _wrapped()
+    w = make()
     for k, s in enumerate(units):
         o, _ = w.reset(seed=s)
         a, _ = agent.model.predict(venv.normalize_obs(o[None]), deterministic=True)
@@ -147,11 +180,11 @@ def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path):
     w.close()
 
 
-def _small_hp(tmp_path):
+def _small_hp(tmp_path, variant="ppo_commit"):
     import yaml
 
-    hp = load_hyperparams("ppo_commit")
+    hp = load_hyperparams(variant)
     hp.update(n_envs=4, n_steps=2, batch_size=8, n_epochs=1)
-    p = tmp_path / "ppo_commit_small.yml"
+    p = tmp_path / f"{variant}_small.yml"
     p.write_text(yaml.safe_dump({ENV: hp}))
     return p

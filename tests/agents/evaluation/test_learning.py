@@ -85,21 +85,23 @@ COMMIT_KW = {**COARSE, "obs_mode": "features+ae", "max_episode_steps": 200}
 COMMIT_UNITS = list(range(900_000, 900_100))
 
 
-def _commit_margin(tmp_path, seed):
-    """IQM return of a 4096-decision ``ppo_commit`` run minus that of its own starting
-    point, the best constant 1875 rpm / 80 N m, on 100 fixed units (paired), with the
-    stratified bootstrap 95 % CI."""
+def _commit_margin(tmp_path, seed, variant="ppo_commit", n_timesteps=4096, units=None):
+    """IQM return of an ``n_timesteps``-decision ``variant`` run minus that of the best
+    constant, 1875 rpm / 80 N m (``ppo_commit``'s starting point), on fixed units
+    (``units``, default :data:`COMMIT_UNITS`; paired), with the stratified bootstrap
+    95 % CI."""
     from agents.evaluation.baselines import ConstantSetpoint
 
     r = UnitRunner(ENV_V1, COMMIT_KW)
     try:
         d = train(
-            "ppo_commit", env_id=ENV_V1, n_timesteps=4096, seed=seed, out_dir=tmp_path,
+            variant, env_id=ENV_V1, n_timesteps=n_timesteps, seed=seed, out_dir=tmp_path,
             env_kwargs_override=COMMIT_KW,
         )  # fmt: skip
         agent, _, _ = load_agent(d, env=r.single_env())
-        ag, _ = r.run(COMMIT_UNITS, agent.batched())
-        bc, _ = r.run(COMMIT_UNITS, ConstantSetpoint(1875.0, 80.0))
+        units = COMMIT_UNITS if units is None else units
+        ag, _ = r.run(units, agent.batched())
+        bc, _ = r.run(units, ConstantSetpoint(1875.0, 80.0))
     finally:
         r.close()
     return _return_gain(ag, bc, seed)
@@ -125,3 +127,32 @@ def test_ppo_commit_beats_its_starting_point_other_seeds(coarse_env, tmp_path, s
     """The same for training seeds 1 and 2 (robustness across seeds)."""
     diff, (lo, hi) = _commit_margin(tmp_path, seed)
     assert lo > 0.0, f"IQM return gain over the start {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+#: ppo_commit_grid's check: 200 units (900000-900199), as the gain over the best constant
+#: is smaller than ppo_commit's over its start and 100 units' CI is about +-12,000 kWh wide
+GRID_UNITS = list(range(900_000, 900_200))
+
+
+def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path):
+    """Probe, then commit on the 5 x 5 grid (``ppo_commit_grid``, features+ae): a fresh
+    policy is uniform over the 25 set-points, one of which is the best constant 1875 rpm /
+    80 N m; after 8192 decisions (8 PPO updates of 256 units x 4; about 25 s here) it must
+    beat that constant beyond the noise on 200 fixed units (the CI of the paired IQM
+    return gain excludes 0): the learned map from the probe reading to a grid point is
+    worth more than the best single grid point. Measured (shared 2-core machine, coarse
+    table) for training seeds 0, 1, 2: +11,820 [+3,150, +20,616], +9,863 [+994, +18,848],
+    +11,019 [+2,769, +19,993] kWh; on the first 100 of these units seed 1's lower bound
+    was -705 (the reason for 200). The full-scale result (held out, 5 seeds, against the
+    tuned AE rule and the oracle, and at full fidelity) is
+    ``experiments/results/rl-commit-grid/``."""
+    diff, (lo, hi) = _commit_margin(tmp_path, 0, "ppo_commit_grid", 8192, GRID_UNITS)
+    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed):
+    """The same for training seeds 1 and 2 (robustness across seeds)."""
+    diff, (lo, hi) = _commit_margin(tmp_path, seed, "ppo_commit_grid", 8192, GRID_UNITS)
+    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
