@@ -70,6 +70,7 @@ DOCS = (
     "docs/prognostics.md",
     "docs/evaluation.md",
     "docs/surrogate.md",
+    "experiments/results/README.md",
 )
 
 #: Documents that quote code results but are not marked up yet (none now). They are
@@ -863,16 +864,33 @@ def _rl_voi(ctx, name):
 
 
 RLC = "experiments/results/rl-commit"
+RLG = "experiments/results/rl-commit-grid"
 
 
-@keys(("rlc.gap_closed_pct.ppo_commit", "rlc.gap_closed_pct.ae_binned"), "file")
+@keys(
+    ("rlc.gap_closed_pct.ppo_commit", "rlc.gap_closed_pct.ae_binned",
+     "rlg.gap_closed_pct.ppo_commit_grid", "rlg.gap_closed_pct.ae_binned"),
+    "file",
+)  # fmt: skip
 def _rlc_gap(ctx, name):
     """Share of the best-constant-to-oracle IQM gap that a policy of the probe-then-commit
-    results closes [%] (``experiments/results/rl-commit/summary.json``)."""
-    s = ctx.json(f"{RLC}/summary.json")
+    results closes [%] (``rlc``: ``experiments/results/rl-commit/summary.json``, ``rlg``:
+    ``experiments/results/rl-commit-grid/summary.json``)."""
+    s = ctx.json(f"{RLC if name.startswith('rlc.') else RLG}/summary.json")
     bc = s["best_constant"]["iqm_energy_kwh"]
     voi = s["oracle"]["iqm_energy_kwh"] - bc
     return 100.0 * (s[name.rsplit(".", 1)[1]]["iqm_energy_kwh"] - bc) / voi
+
+
+@keys(("rlg.commit_changes.min", "rlg.commit_changes.max"), "file")
+def _rlg_changes(ctx, name):
+    """Fewest / most held-out units (of the full-fidelity probe's) whose committed grid
+    point differs between the surrogate and the full-fidelity probe, over the training
+    seeds (``experiments/results/rl-commit-grid/commit_map.json``)."""
+    u = ctx.json(f"{RLG}/commit_map.json")["full_fidelity"]["units"]
+    seeds = [k for k in u[0] if k.startswith("seed")]
+    n = [sum(r[k]["surrogate"] != r[k]["full"] for r in u) for k in seeds]
+    return float(min(n) if name.endswith(".min") else max(n))
 
 
 @key("rl.threshold_gain_kwh", "file")
@@ -1004,14 +1022,19 @@ def _frame_stack(ctx):
         return yaml.safe_load(f)["bigend/BearingWear-v1"]["frame_stack"]
 
 
-@keys(("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs"), "code")
+@keys(
+    ("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs", "hp.ppo_commit_grid.n_timesteps",
+     "hp.ppo_commit_grid.n_envs", "hp.ppo_commit_grid.ent_coef"),
+    "code",
+)  # fmt: skip
 def _commit_hp(ctx, name):
-    """Decisions per run and units per batch of the v1 block of
-    ``agents/hyperparams/ppo_commit.yml``."""
+    """Decisions per run, units per batch (and entropy coefficient) of the v1 block of
+    ``agents/hyperparams/ppo_commit.yml`` / ``ppo_commit_grid.yml``."""
     import yaml
 
-    with open(os.path.join(ROOT, "agents", "hyperparams", "ppo_commit.yml")) as f:
-        return float(yaml.safe_load(f)["bigend/BearingWear-v1"][name.rsplit(".", 1)[1]])
+    _, variant, field = name.split(".")
+    with open(os.path.join(ROOT, "agents", "hyperparams", f"{variant}.yml")) as f:
+        return float(yaml.safe_load(f)["bigend/BearingWear-v1"][field])
 
 
 @key("eval.thresholds", "code")
