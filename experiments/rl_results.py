@@ -229,11 +229,9 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    import numpy as np
     import pandas as pd
 
-    from agents.evaluation.protocol import check_out_dir, held_out_seeds, unit_groups
-    from agents.evaluation.stats import iqm, iqm_difference_ci
+    from agents.evaluation.protocol import check_out_dir
     from agents.train import _read_config
     from simulator.io import write_dataframe_csv, write_json
 
@@ -273,21 +271,44 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
         bar.close()
     units = pd.concat(frames, ignore_index=True)
     write_dataframe_csv(full / "units.csv", units)
-    held = held_out_seeds(args.full_units)
-    groups = unit_groups(args.env_id, base_kw, held)
-    rng = np.random.default_rng([0, 15, 1])
     import gymnasium as gym
 
     limit = own_limit or gym.registry[args.env_id].max_episode_steps
-    res = {"policy": best, "n_units": args.full_units, "held_out_seeds": [held[0], held[-1]],
+    res = {"policy": best, "n_units": args.full_units,
            "max_episode_steps": args.full_max_steps, "seconds": secs,
            "whole_lives": bool(limit is not None and args.full_max_steps >= limit)}  # fmt: skip
+    res.update(retention(units, best, args.env_id, base_kw, args.full_units, args.n_boot,
+                         rule=rule is not None))  # fmt: skip
+    write_json(full / "retention.json", res)
+    return res
+
+
+def retention(units, best, env_id, env_kwargs, n_units, n_boot, rule=False) -> dict:
+    """The full-fidelity check from its per-unit table (``full/units.csv``): per fidelity
+    the IQM energy gain of ``best`` (and, with ``rule``, of ``ae_binned``) over
+    best_constant with its stratified bootstrap CI (units paired), the share kept, and
+    that share's CI (:func:`agents.evaluation.stats.retention_ci`, one resample for both
+    fidelities; its own generator, so the gains' intervals are those of a run without it)."""
+    import numpy as np
+
+    from agents.evaluation.protocol import held_out_seeds, unit_groups
+    from agents.evaluation.stats import iqm, iqm_difference_ci, retention_ci
+
+    held = held_out_seeds(n_units)
+    groups = unit_groups(env_id, env_kwargs, held)
+    rng = np.random.default_rng([0, 15, 1])
+    res = {"held_out_seeds": [held[0], held[-1]]}
+
+    def scores(u, name):
+        if name == "best_constant":
+            b = u[u.policy == name].set_index("unit_seed")["energy_kwh"]
+            return b.reindex(held).to_numpy()[None, :]
+        a = u[u.policy == name].pivot(index="run_seed", columns="unit_seed", values="energy_kwh")
+        return a.reindex(columns=held).to_numpy()
 
     def compare(u, name):
-        a = u[u.policy == name].pivot(index="run_seed", columns="unit_seed", values="energy_kwh")
-        b = u[u.policy == "best_constant"].set_index("unit_seed")["energy_kwh"]
-        a, b = a.reindex(columns=held).to_numpy(), b.reindex(held).to_numpy()[None, :]
-        d, (lo, hi) = iqm_difference_ci(a, b, groups, rng=rng, n_boot=args.n_boot)
+        a, b = scores(u, name), scores(u, "best_constant")
+        d, (lo, hi) = iqm_difference_ci(a, b, groups, rng=rng, n_boot=n_boot)
         return {
             "iqm_energy_kwh": iqm(a),
             "best_constant_iqm_energy_kwh": iqm(b),
@@ -297,26 +318,47 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
             "best_constant_failure_rate": float(u[u.policy == "best_constant"]["failed"].mean()),
         }
 
+    def kept_ci(name, seed):
+        f, s = (units[units.fidelity == k] for k in ("full", "surrogate"))
+        _, (lo, hi) = retention_ci(
+            scores(f, name), scores(f, "best_constant"), scores(s, name),
+            scores(s, "best_constant"), groups, rng=np.random.default_rng(seed), n_boot=n_boot,
+        )  # fmt: skip
+        return [lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None]
+
     for fid in ("surrogate", "full"):
         res[fid] = compare(units[units.fidelity == fid], best)
-    if rule is not None:
+    if rule:
         res["ae_binned"] = {f: compare(units[units.fidelity == f], "ae_binned")
                             for f in ("surrogate", "full")}  # fmt: skip
         rs, rf = (res["ae_binned"][f]["improvement_kwh"] for f in ("surrogate", "full"))
         res["ae_binned"]["retained"] = (rf / rs) if rs > 0 else None
+        res["ae_binned"]["retained_ci95"] = kept_ci("ae_binned", [0, 15, 4])
     gs, gf = res["surrogate"]["improvement_kwh"], res["full"]["improvement_kwh"]
     res["retained"] = (gf / gs) if gs > 0 else None
+    res["retained_ci95"] = kept_ci(best, [0, 15, 3])
     # the check needs a gain to keep: the surrogate gain's CI above zero on these units
     res["surrogate_gain_resolved"] = bool(res["surrogate"]["improvement_ci95"][0] > 0)
     res["meets_80_percent"] = bool(res["surrogate_gain_resolved"] and gf / gs >= 0.8)
-    write_json(full / "retention.json", res)
     return res
+
+
+def _kept(r) -> str:
+    """``r``'s share kept and, where computed, its 95 % CI (an open end: replicates
+    without a surrogate gain)."""
+    if r["retained"] is None:
+        return "n/a"
+    ci = r.get("retained_ci95")
+    if not ci:
+        return f"{r['retained']:.1%}"
+    lo, hi = ("-inf" if v is None else f"{v:.1%}" for v in ci)
+    return f"{r['retained']:.1%} (95 % CI [{lo}, {hi}])"
 
 
 def _retention_verdict(r, whole=None):
     """The full-fidelity check's line; ``whole``: the agent's summary entry (whole
     episodes on the surrogate), for what an unresolved short-horizon gain means."""
-    kept = "n/a" if r["retained"] is None else f"{r['retained']:.1%}"
+    kept = _kept(r)
     g = r["full"]["improvement_kwh"]
     lo, hi = (whole or {}).get("improvement_vs_best_constant_ci95", (None, None))
     if r.get("whole_lives"):
@@ -356,7 +398,7 @@ def _rule_retention_line(r):
     a = r.get("ae_binned")
     if not a:
         return []
-    kept = "n/a" if a["retained"] is None else f"{a['retained']:.1%}"
+    kept = _kept(a)
     lo, hi = a["full"]["improvement_ci95"]
     return [
         f"* The AE rule on the same units and horizon: {a['full']['improvement_kwh']:+.0f} kWh "

@@ -145,3 +145,30 @@ def test_docs_match_a_fresh_study_and_simulator_runs():
     (a few minutes)."""
     bad = cd.run(verbose=False)
     assert not bad, "\n".join(map(str, bad))
+
+
+def test_committed_retention_is_what_its_units_give():
+    """The full-fidelity checks' ``retention.json`` (gains, shares kept and the shares'
+    CIs, quoted in docs/evaluation.md) are what ``experiments/rl_retention.py`` computes
+    now from the committed per-unit table beside them (``full/units.csv``): the same
+    units, groups and seeded bootstrap draws, so equal to float rounding (rel 1e-12)."""
+    import json
+
+    import pandas as pd
+
+    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    from rl_results import retention
+    from rl_retention import _same
+
+    for name in ("rl-commit", "rl-commit-grid"):
+        res = os.path.join(ROOT, "experiments", "results", name)
+        with open(os.path.join(res, "protocol.json")) as f:
+            proto = json.load(f)
+        with open(os.path.join(res, "full", "retention.json")) as f:
+            old = json.load(f)
+        new = retention(
+            pd.read_csv(os.path.join(res, "full", "units.csv")), old["policy"],
+            proto["env_id"], proto["env_kwargs"], int(old["n_units"]), int(proto["n_boot"]),
+            rule="ae_binned" in old,
+        )  # fmt: skip
+        assert _same(new, old), name

@@ -22,6 +22,8 @@ deterministic baseline has one row), a column per held-out unit. Units are group
   itself, so the comparison is paired by unit).
 * :func:`iqm_difference_ci`: ``IQM(X) - IQM(Y)`` with units resampled jointly (paired)
   and the runs of X and Y resampled independently.
+* :func:`retention_ci`: the ratio of two such gains on the same runs and units at two
+  fidelities (the share of a surrogate gain kept at full fidelity), one resample for both.
 
 Every function that draws takes an explicit ``numpy.random.Generator``.
 """
@@ -38,6 +40,7 @@ __all__ = [
     "iqm_ci",
     "poi_ci",
     "iqm_difference_ci",
+    "retention_ci",
     "DEFAULT_N_BOOT",
 ]
 
@@ -154,14 +157,14 @@ def stratified_bootstrap_indices(n_runs: int, groups, n_boot: int, rng):
     return runs, units
 
 
-def _ci(reps, confidence):
+def _ci(reps, confidence, method="linear"):
     from simulator._validation import check_range
 
     check_range("confidence", confidence, 0.0, 1.0, lo_open=True)
     if confidence >= 1.0:
         raise ValueError(f"confidence={confidence} must be < 1")
     a = (1.0 - confidence) / 2.0
-    lo, hi = np.quantile(reps, [a, 1.0 - a])
+    lo, hi = np.quantile(reps, [a, 1.0 - a], method=method)
     return float(lo), float(hi)
 
 
@@ -205,3 +208,54 @@ def iqm_difference_ci(x, y, groups=None, *, rng, n_boot=DEFAULT_N_BOOT, confiden
     a, b, xa, yb = _paired(x, y, groups, rng, n_boot)
     reps = _trimmed_rows(xa.reshape(n_boot, -1)) - _trimmed_rows(yb.reshape(n_boot, -1))
     return iqm(a) - iqm(b), _ci(reps, confidence)
+
+
+def retention_ci(
+    x_full, y_full, x_surr, y_surr, groups=None, *, rng, n_boot=DEFAULT_N_BOOT, confidence=0.95
+):
+    """Share of a gain kept from one fidelity to another, and its stratified bootstrap CI.
+
+    The ratio ``(IQM(X_full) - IQM(Y_full)) / (IQM(X_surr) - IQM(Y_surr))`` of two paired
+    IQM gains on the same runs and units (the full-fidelity check: X the agent's runs, Y
+    the baseline's). Each replicate draws one set of runs and units and applies it to
+    both fidelities, so the ratio's CI carries the pairing; replicates whose surrogate
+    gain is not above zero have no share kept and count as below every other (a
+    conservative percentile CI).
+
+    Parameters
+    ----------
+    x_full, x_surr : array_like
+        ``(n_runs, n_units)`` scores of X at each fidelity (same runs, same units).
+    y_full, y_surr : array_like
+        ``(n_runs_y, n_units)`` scores of Y.
+    groups : array_like, optional
+        Task label per unit (stratification).
+
+    Returns
+    -------
+    (float or None, (float, float))
+        The point estimate (None if the surrogate gain is not above zero) and the CI.
+    """
+    xf, xs = _scores(x_full, "x_full"), _scores(x_surr, "x_surr")
+    yf, ys = _scores(y_full, "y_full"), _scores(y_surr, "y_surr")
+    if xf.shape != xs.shape or yf.shape != ys.shape or xf.shape[1] != yf.shape[1]:
+        raise ValueError(
+            f"scores must pair runs and units across fidelities: x {xf.shape} / {xs.shape}, "
+            f"y {yf.shape} / {ys.shape}"
+        )
+    g = _groups(groups, xf.shape[1])
+    rng = _check_rng(rng)
+    ra, ui = stratified_bootstrap_indices(xf.shape[0], g, n_boot, rng)
+    rb = rng.integers(0, yf.shape[0], size=(n_boot, yf.shape[0]))
+
+    def gain(x, y):
+        xa = x[ra[:, :, None], ui[:, None, :]].reshape(n_boot, -1)
+        yb = y[rb[:, :, None], ui[:, None, :]].reshape(n_boot, -1)
+        return _trimmed_rows(xa) - _trimmed_rows(yb)
+
+    gs, gf = gain(xs, ys), gain(xf, yf)
+    reps = np.where(gs > 0, gf / np.where(gs > 0, gs, 1.0), -np.inf)
+    d_s = iqm(xs) - iqm(ys)
+    point = (iqm(xf) - iqm(yf)) / d_s if d_s > 0 else None
+    # replicates' own values (no interpolation towards a -inf)
+    return point, _ci(reps, confidence, method="inverted_cdf")

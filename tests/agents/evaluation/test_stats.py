@@ -18,6 +18,7 @@ from agents.evaluation.stats import (
     mann_whitney_poi,
     poi_ci,
     probability_of_improvement,
+    retention_ci,
     stratified_bootstrap_indices,
 )
 
@@ -139,7 +140,33 @@ def test_difference_ci_sign_and_paired_units():
     assert d == 0.0 and lo < 0.0 < hi
 
 
+def test_retention_of_a_scaled_fidelity_is_the_scale():
+    """Full-fidelity scores c times the surrogate's (agent and baseline, c = 0.8): the
+    trimmed mean is scale-equivariant for c > 0 (sorting is kept), so the full gain is
+    c times the surrogate gain in the point estimate and in every replicate (the same
+    runs and units resampled at both fidelities): share kept c, CI (c, c) to rounding.
+    Were the fidelities resampled apart, the CI would spread around c."""
+    rng = np.random.default_rng(7)
+    y = rng.standard_normal((1, 60)) * 50 + 300
+    x = y + 40 + rng.standard_normal((5, 60)) * 5  # gain 40 +- noise: above 0 always
+    c = 0.8
+    r, (lo, hi) = retention_ci(c * x, c * y, x, y, rng=np.random.default_rng(8), n_boot=400)
+    assert r == pytest.approx(c, rel=1e-12)
+    assert lo == pytest.approx(c, rel=1e-12) and hi == pytest.approx(c, rel=1e-12)
+
+
+def test_retention_without_a_surrogate_gain_is_undefined():
+    """No surrogate gain (X = Y there): no share kept, the point is None and every
+    replicate ranks below any share (the CI is (-inf, -inf))."""
+    y = np.random.default_rng(9).standard_normal((1, 30))
+    r, (lo, hi) = retention_ci(y + 1.0, y, y, y, rng=np.random.default_rng(1), n_boot=100)
+    assert r is None and lo == hi == -np.inf
+
+
 def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="pair runs and units"):
+        retention_ci(np.zeros((2, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)),
+                     rng=np.random.default_rng(0))  # fmt: skip
     with pytest.raises(ValueError, match="same units"):
         probability_of_improvement(np.zeros((2, 3)), np.zeros((1, 4)))
     with pytest.raises(ValueError, match="groups must have one label per unit"):
