@@ -893,6 +893,37 @@ def _rlg_changes(ctx, name):
     return float(min(n) if name.endswith(".min") else max(n))
 
 
+@keys(("rlg.flips.to_fail", "rlg.flips.to_fail_harder", "rlg.flips.to_survive",
+       "rlg.flips.runs"), "file")  # fmt: skip
+def _rlg_flips(ctx, name):
+    """Of ``ppo_commit_grid``'s unit-runs in the full-fidelity check (seeds x units,
+    ``rl-commit-grid/full/units.csv``): those that survive on the surrogate and fail at
+    full fidelity, those of them whose full-fidelity probe committed the unit to a grid
+    point of higher power (``commit_map.json``), those that fail on the surrogate and
+    survive at full fidelity, and the unit-runs in all."""
+    import pandas as pd
+
+    u = pd.read_csv(os.path.join(ROOT, RLG, "full", "units.csv"))
+    a = u[u.policy == "ppo_commit_grid"].pivot_table(
+        index=["run_seed", "unit_seed"], columns="fidelity", values="failed", aggfunc="first"
+    )
+    kind = name.rsplit(".", 1)[1]
+    if kind == "runs":
+        return float(len(a))
+    if kind == "to_survive":
+        return float(((a["surrogate"]) & (~a["full"])).sum())
+    flips = a[(~a["surrogate"]) & (a["full"])].index
+    if kind == "to_fail":
+        return float(len(flips))
+    cm = {r["unit_seed"]: r for r in ctx.json(f"{RLG}/commit_map.json")["full_fidelity"]["units"]}
+
+    def power(sp):
+        return sp[0] * sp[1]
+
+    return float(sum(power(cm[us][f"seed{rs}"]["full"]) > power(cm[us][f"seed{rs}"]["surrogate"])
+                     for rs, us in flips))  # fmt: skip
+
+
 @key("rl.threshold_gain_kwh", "file")
 def _rl_threshold(ctx):
     """IQM gain of the threshold baseline over the best constant [kWh]."""
