@@ -1,7 +1,8 @@
 """Issue 15: what the probe-then-commit agent learned, against the AE rule and the oracle.
 
 For each held-out unit of a protocol run (``--results``, written by
-``experiments/rl_results.py`` with ``ppo_commit`` runs), the unit's mean probe reading
+``experiments/rl_results.py`` with ``ppo_commit`` runs, or ``ppo_commit_grid`` with
+``--algo ppo_commit_grid``), the unit's mean probe reading
 (the acoustic-emission column of the probe observation the agent sees, dB) and the
 set-point each training seed's agent commits it to, beside the tuned AE rule's bins
 (``baselines.json``) and the oracle's per-unit best constant. The map is what the agent
@@ -36,8 +37,8 @@ def build_parser():
     from simulator._cli_common import _Parser, _range
 
     p = _Parser(prog="rl_commit_map", description=__doc__.split("\n\n")[0])
-    p.add_argument("--results", required=True, help="a protocol results folder with ppo_commit")
-    p.add_argument("--runs-dir", required=True, help="training runs (RUNS/ppo_commit/seed*)")
+    p.add_argument("--results", required=True, help="a protocol results folder with --algo")
+    p.add_argument("--runs-dir", required=True, help="training runs (RUNS/<algo>/seed*)")
     p.add_argument("--algo", default="ppo_commit")
     p.add_argument(
         "--full-units", type=_range("--full-units", 0, 10**4, integer=True), default=0,
