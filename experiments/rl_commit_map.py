@@ -59,6 +59,7 @@ def commit_map(
     """Per held-out unit (the first ``n_units``; default all of the protocol's): probe
     level and each run's committed set-point, at ``fidelity`` (``"full"`` runs the probe
     only: the episode is cut one step after the commit)."""
+    from agents.evaluation.baselines import ae_bin
     from agents.evaluation.runner import UnitRunner
     from agents.train import _read_config, load_agent
 
@@ -104,7 +105,7 @@ def commit_map(
         for rs, sp in per_seed.items():
             row[f"seed{rs}"] = [float(sp[k, 0]), float(sp[k, 1])]
         if rule is not None:
-            b = int(np.searchsorted(np.asarray(rule["edges_db"]), level[k], side="right"))
+            b = int(ae_bin(rule["edges_db"], level[k]))
             row["ae_binned"] = [float(v) for v in rule["bin_setpoints"][b]]
         row["oracle"] = [float(v) for v in orc[str(s)]]
         units.append(row)
@@ -128,10 +129,11 @@ def _compare_full(rec, res, runs_dir, args) -> dict:
     d_level, d_power = np.asarray(d_level), np.asarray(d_power)
     changes = None
     if rec.get("rule") is not None:
+        from agents.evaluation.baselines import ae_bin
+
         e = np.asarray(rec["rule"]["edges_db"])
         lv = {f: np.array([r["probe_level_db"][f] for r in rows]) for f in ("surrogate", "full")}
-        changes = int(np.sum(np.searchsorted(e, lv["surrogate"], side="right")
-                             != np.searchsorted(e, lv["full"], side="right")))  # fmt: skip
+        changes = int(np.sum(ae_bin(e, lv["surrogate"]) != ae_bin(e, lv["full"])))
     return {
         "n_units": len(rows),
         "probe_level_difference_db": {

@@ -65,7 +65,7 @@ def probe_levels(env_id, env_kwargs, rule, seeds, fidelity) -> np.ndarray:
 
 
 def main(argv=None) -> int:
-    from agents.evaluation.baselines import AEBinnedSetpoint
+    from agents.evaluation.baselines import AEBinnedSetpoint, ae_bin
 
     args = build_parser().parse_args(argv)
     t0 = time.time()
@@ -77,11 +77,10 @@ def main(argv=None) -> int:
     key = "baseline_tuning_seeds" if args.units == "tuning" else "held_out_seeds"
     lo, hi = proto[key]
     seeds = list(range(int(lo), int(hi) + 1))[: args.n_units]
-    rule = AEBinnedSetpoint(r["probe"], r["probe_steps"], r["edges_db"], r["bin_setpoints"])
+    rule = AEBinnedSetpoint.from_record(r)
     lv = {f: probe_levels(proto["env_id"], proto["env_kwargs"], rule, seeds, f)
           for f in ("surrogate", "full")}  # fmt: skip
-    e = np.asarray(r["edges_db"])
-    bins = {f: np.searchsorted(e, v, side="right") for f, v in lv.items()}
+    bins = {f: ae_bin(r["edges_db"], v) for f, v in lv.items()}
     d = lv["full"] - lv["surrogate"]
     rec = {
         "units": args.units,

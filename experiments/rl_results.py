@@ -202,10 +202,7 @@ def _full_job(job):
         if job.get("rule") is not None:
             from agents.evaluation.baselines import AEBinnedSetpoint
 
-            r = job["rule"]
-            pol = AEBinnedSetpoint(
-                r["probe"], r["probe_steps"], r["edges_db"], r["bin_setpoints"], name="ae_binned"
-            )
+            pol = AEBinnedSetpoint.from_record(job["rule"])
         elif job["run_dir"] is None:
             pol = ConstantSetpoint(*job["setpoint"], name="best_constant")
         else:

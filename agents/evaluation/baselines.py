@@ -44,6 +44,7 @@ __all__ = [
     "UniformRandom",
     "PerUnitSetpoint",
     "AEBinnedSetpoint",
+    "ae_bin",
     "tune_best_constant",
     "tune_ae_binned",
     "tune_threshold",
@@ -192,6 +193,12 @@ class KnockDerating:
         )
 
 
+def ae_bin(edges, levels) -> np.ndarray:
+    """The AE rule's bin of each reading: ``searchsorted(edges, levels, side="right")``
+    (a reading equal to an edge goes to the upper bin; ``len(edges) + 1`` bins)."""
+    return np.searchsorted(np.asarray(edges, dtype=np.float64), levels, side="right")
+
+
 class AEBinnedSetpoint:
     """Probe, then commit by the acoustic-emission reading (``obs_mode="features+ae"``).
 
@@ -230,6 +237,12 @@ class AEBinnedSetpoint:
         self.name = name
         self._probe = None
 
+    @classmethod
+    def from_record(cls, rec, name: str = "ae_binned") -> AEBinnedSetpoint:
+        """The rule of a ``baselines.json`` record (``probe``, ``probe_steps``,
+        ``edges_db``, ``bin_setpoints``: ``agents.evaluation.protocol``)."""
+        return cls(rec["probe"], rec["probe_steps"], rec["edges_db"], rec["bin_setpoints"], name)
+
     def start(self, env, unit_seeds) -> None:
         u = getattr(env, "unwrapped", env)
         if getattr(u, "obs_mode", None) != "features+ae":
@@ -243,7 +256,7 @@ class AEBinnedSetpoint:
         self._probe = ProbeCommitBatch(
             _action(env, *self.probe),
             self.probe_steps,
-            lambda idx, mean: bins[np.searchsorted(self.edges, mean[:, -1], side="right")],
+            lambda idx, mean: bins[ae_bin(self.edges, mean[:, -1])],
         )
         self._probe.start(len(unit_seeds))
 
@@ -422,7 +435,7 @@ def _bin_choice(levels, energy, n_bins):
     q = np.arange(1, n_bins) / n_bins
     edges = np.quantile(fin, q) if n_bins > 1 and fin.size else np.array([])
     edges = np.unique(edges)
-    k = np.searchsorted(edges, levels, side="right")
+    k = ae_bin(edges, levels)
     choice = []
     for b in range(edges.size + 1):
         m = k == b
@@ -493,7 +506,7 @@ def tune_ae_binned(
         for f in range(folds):
             tr, te = fold != f, fold == f
             edges, choice = _bin_choice(levels[tr], energy[tr], b)
-            k = np.searchsorted(edges, levels[te], side="right")
+            k = ae_bin(edges, levels[te])
             tot += energy[te][np.arange(te.sum()), np.asarray(choice)[k]].sum()
         cv[b] = tot / n
     best = max(cands, key=lambda b: (cv[b], -b))
