@@ -53,6 +53,26 @@ def _setpoints(env, actions):
     return np.array([ph.action_to_setpoint(a) for a in actions], dtype=np.float64)
 
 
+def probe_runner(env_id, env_kwargs, fidelity: str, truncate: bool):
+    """A :class:`agents.evaluation.runner.UnitRunner` at ``fidelity``; with ``truncate``
+    each episode is cut one step after the probe (the readings and the commit only)."""
+    from agents.evaluation.runner import UnitRunner
+
+    kw = {**env_kwargs, "fidelity": fidelity}
+    if truncate:
+        from agents.policies import PROBE_STEPS
+
+        kw["max_episode_steps"] = PROBE_STEPS + 1
+    return UnitRunner(env_id, kw)
+
+
+def probe_batches(runner, seeds) -> list:
+    """``seeds`` as the batches to run so that a probing policy's per-unit state can be
+    read after each: one batch on the vector env; one unit each on the single env (full
+    fidelity), which starts the policy per unit."""
+    return [list(seeds)] if runner.vectorized else [[s] for s in seeds]
+
+
 def commit_map(
     results: Path, runs_dir: Path, algo: str = "ppo_commit", n_units=None, fidelity="surrogate"
 ) -> dict:
@@ -60,7 +80,6 @@ def commit_map(
     level and each run's committed set-point, at ``fidelity`` (``"full"`` runs the probe
     only: the episode is cut one step after the commit)."""
     from agents.evaluation.baselines import ae_bin
-    from agents.evaluation.runner import UnitRunner
     from agents.train import _read_config, load_agent
 
     proto = json.loads((results / "protocol.json").read_text())
@@ -70,22 +89,15 @@ def commit_map(
     runs = sorted((runs_dir / algo).glob("seed*"), key=lambda d: int(_read_config(d)["seed"]))
     if not runs:
         raise ValueError(f"no runs under {runs_dir / algo}")
-    kw = {**proto["env_kwargs"], "fidelity": fidelity}
-    if fidelity != "surrogate":
-        from agents.policies import PROBE_STEPS
-
-        kw["max_episode_steps"] = PROBE_STEPS + 1
-    runner = UnitRunner(proto["env_id"], kw)
+    runner = probe_runner(proto["env_id"], proto["env_kwargs"], fidelity, fidelity != "surrogate")
     level, per_seed = None, {}
     try:
         env = runner.single_env()
         for d in runs:
             agent, _, cfg = load_agent(d, env=env)
             pol = agent.batched(name=algo)
-            # the single env (full fidelity) starts the policy per unit: read each unit's
-            batches = [seeds] if runner.vectorized else [[s] for s in seeds]
             means, held = [], []
-            for b in batches:
+            for b in probe_batches(runner, seeds):
                 runner.run(b, pol)
                 means.append(pol.probe.mean[:, -1])
                 held.append(pol.probe.held)

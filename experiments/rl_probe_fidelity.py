@@ -48,15 +48,12 @@ def build_parser():
 def probe_levels(env_id, env_kwargs, rule, seeds, fidelity) -> np.ndarray:
     """Each unit's mean probe reading [dB] at ``fidelity`` (the rule's probe; the episode
     is cut one step after it)."""
-    from agents.evaluation.runner import UnitRunner
-    from agents.policies import PROBE_STEPS
+    from rl_commit_map import probe_batches, probe_runner
 
-    kw = {**env_kwargs, "fidelity": fidelity, "max_episode_steps": PROBE_STEPS + 1}
-    runner = UnitRunner(env_id, kw)
+    runner = probe_runner(env_id, env_kwargs, fidelity, truncate=True)
     try:
-        batches = [list(seeds)] if runner.vectorized else [[s] for s in seeds]
         out = []
-        for b in batches:
+        for b in probe_batches(runner, seeds):
             runner.run(b, rule)
             out.append(rule.probe_level)
     finally:
