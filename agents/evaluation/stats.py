@@ -157,6 +157,11 @@ def stratified_bootstrap_indices(n_runs: int, groups, n_boot: int, rng):
     return runs, units
 
 
+def _resample(a, runs, units):
+    """``(n_boot, n_runs, n_units)`` replicates of the score matrix ``a``."""
+    return a[runs[:, :, None], units[:, None, :]]
+
+
 def _ci(reps, confidence, method="linear"):
     from simulator._validation import check_range
 
@@ -179,21 +184,26 @@ def iqm_ci(scores, groups=None, *, rng, n_boot=DEFAULT_N_BOOT, confidence=0.95):
     a = _scores(scores)
     g = _groups(groups, a.shape[1])
     ri, ui = stratified_bootstrap_indices(a.shape[0], g, n_boot, rng)
-    reps = _trimmed_rows(a[ri[:, :, None], ui[:, None, :]].reshape(n_boot, -1))
+    reps = _trimmed_rows(_resample(a, ri, ui).reshape(n_boot, -1))
     return iqm(a), _ci(reps, confidence)
+
+
+def _paired_indices(n_x, n_y, groups, n_units, rng, n_boot):
+    """Replicate indices of a paired comparison: X's runs and the units (stratified),
+    then Y's runs, drawn independently of X's."""
+    g = _groups(groups, n_units)
+    rng = _check_rng(rng)
+    ra, ui = stratified_bootstrap_indices(n_x, g, n_boot, rng)
+    rb = rng.integers(0, n_y, size=(n_boot, n_y))
+    return ra, rb, ui
 
 
 def _paired(x, y, groups, rng, n_boot):
     a, b = _scores(x, "x"), _scores(y, "y")
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"x and y must score the same units: {a.shape[1]} != {b.shape[1]}")
-    g = _groups(groups, a.shape[1])
-    rng = _check_rng(rng)
-    ra, ui = stratified_bootstrap_indices(a.shape[0], g, n_boot, rng)
-    rb = rng.integers(0, b.shape[0], size=(n_boot, b.shape[0]))
-    xa = a[ra[:, :, None], ui[:, None, :]]
-    yb = b[rb[:, :, None], ui[:, None, :]]
-    return a, b, xa, yb
+    ra, rb, ui = _paired_indices(a.shape[0], b.shape[0], groups, a.shape[1], rng, n_boot)
+    return a, b, _resample(a, ra, ui), _resample(b, rb, ui)
 
 
 def poi_ci(x, y, groups=None, *, rng, n_boot=DEFAULT_N_BOOT, confidence=0.95):
@@ -243,15 +253,11 @@ def retention_ci(
             f"scores must pair runs and units across fidelities: x {xf.shape} / {xs.shape}, "
             f"y {yf.shape} / {ys.shape}"
         )
-    g = _groups(groups, xf.shape[1])
-    rng = _check_rng(rng)
-    ra, ui = stratified_bootstrap_indices(xf.shape[0], g, n_boot, rng)
-    rb = rng.integers(0, yf.shape[0], size=(n_boot, yf.shape[0]))
+    ra, rb, ui = _paired_indices(xf.shape[0], yf.shape[0], groups, xf.shape[1], rng, n_boot)
 
     def gain(x, y):
-        xa = x[ra[:, :, None], ui[:, None, :]].reshape(n_boot, -1)
-        yb = y[rb[:, :, None], ui[:, None, :]].reshape(n_boot, -1)
-        return _trimmed_rows(xa) - _trimmed_rows(yb)
+        xa, yb = _resample(x, ra, ui), _resample(y, rb, ui)
+        return _trimmed_rows(xa.reshape(n_boot, -1)) - _trimmed_rows(yb.reshape(n_boot, -1))
 
     gs, gf = gain(xs, ys), gain(xf, yf)
     reps = np.where(gs > 0, gf / np.where(gs > 0, gs, 1.0), -np.inf)
