@@ -274,13 +274,15 @@ def _full_fidelity(args, out, best, runs, setpoint, progress, rule=None):
     res = {"policy": best, "n_units": args.full_units,
            "max_episode_steps": args.full_max_steps, "seconds": secs,
            "whole_lives": bool(limit is not None and args.full_max_steps >= limit)}  # fmt: skip
-    res.update(retention(units, best, args.env_id, base_kw, args.full_units, args.n_boot,
-                         rule=rule is not None))  # fmt: skip
+    res.update(
+        retention_from_units(units, best, args.env_id, base_kw, args.full_units, args.n_boot,
+                             rule=rule is not None)
+    )  # fmt: skip
     write_json(full / "retention.json", res)
     return res
 
 
-def retention(units, best, env_id, env_kwargs, n_units, n_boot, rule=False) -> dict:
+def retention_from_units(units, best, env_id, env_kwargs, n_units, n_boot, rule=False) -> dict:
     """The full-fidelity check from its per-unit table (``full/units.csv``): per fidelity
     the IQM energy gain of ``best`` (and, with ``rule``, of ``ae_binned``) over
     best_constant with its stratified bootstrap CI (units paired), the share kept, and

@@ -2,12 +2,13 @@
 
 Recomputes ``--results/full/retention.json`` from ``--results/full/units.csv`` (the
 per-unit table that ``experiments/rl_results.py`` writes in the check) with
-:func:`rl_results.retention`: the gains over the best constant at each fidelity, the
-share of the surrogate gain kept at full fidelity, and that share's stratified bootstrap
-95 % CI (``retained_ci95``; the AE rule's too where it ran). ``rl_results.py`` computes
-the same in a fresh run; this brings a folder written before the CI existed up to date
-without rerunning the 30-minute check. It refuses to write unless the recomputed gains
-equal the stored ones (the same units, groups and bootstrap draws). The command::
+:func:`rl_results.retention_from_units`: the gains over the best constant at each
+fidelity, the share of the surrogate gain kept at full fidelity, and that share's
+stratified bootstrap 95 % CI (``retained_ci95``; the AE rule's too where it ran).
+``rl_results.py`` computes the same in a fresh run; this brings a folder written before
+the CI existed up to date without rerunning the 30-minute check. It refuses to write
+unless the recomputed gains equal the stored ones (the same units, groups and bootstrap
+draws). The command::
 
     python experiments/rl_retention.py --results experiments/results/rl-commit-grid
 """
@@ -22,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rl_results import retention  # noqa: E402
+from rl_results import retention_from_units  # noqa: E402
 
 from simulator.io import write_json  # noqa: E402
 
@@ -53,7 +54,7 @@ def main(argv=None) -> int:
     proto = json.loads((res / "protocol.json").read_text())
     old = json.loads((res / "full" / "retention.json").read_text())
     units = pd.read_csv(res / "full" / "units.csv")
-    new = retention(
+    new = retention_from_units(
         units, old["policy"], proto["env_id"], proto["env_kwargs"], int(old["n_units"]),
         int(proto["n_boot"]), rule="ae_binned" in old,
     )  # fmt: skip
@@ -62,6 +63,7 @@ def main(argv=None) -> int:
                                   if isinstance(old[k], dict) else old[k], new.get(k)):  # fmt: skip
             raise SystemExit(f"rl_retention: {k} recomputed differs from {res}/full/retention.json")
     write_json(res / "full" / "retention.json", {**old, **new})
+
     def pct(v):
         return "none (no surrogate gain)" if v is None else f"{v:.1%}"
 

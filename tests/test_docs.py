@@ -157,7 +157,7 @@ def test_committed_retention_is_what_its_units_give():
     import pandas as pd
 
     sys.path.insert(0, os.path.join(ROOT, "experiments"))
-    from rl_results import retention
+    from rl_results import retention_from_units
     from rl_retention import _same
 
     for name in ("rl-commit", "rl-commit-grid"):
@@ -166,7 +166,7 @@ def test_committed_retention_is_what_its_units_give():
             proto = json.load(f)
         with open(os.path.join(res, "full", "retention.json")) as f:
             old = json.load(f)
-        new = retention(
+        new = retention_from_units(
             pd.read_csv(os.path.join(res, "full", "units.csv")), old["policy"],
             proto["env_id"], proto["env_kwargs"], int(old["n_units"]), int(proto["n_boot"]),
             rule="ae_binned" in old,
