@@ -18,7 +18,9 @@ from every other training seed's, and the same units in the same order whatever
 Each :meth:`CommitVecEnv.step_wait` runs the batch's units to the end of their lives
 with the committed actions (the probe rerun first: the env is seeded, so the probe
 readings repeat exactly; checked), then draws the next batch and runs its probe (a
-runner truncated after the probe), whose mean observations are the next observation.
+runner truncated after the probe), whose mean observations are the next observation
+(offset by the wrapper's training-time AE reading error, if it has one, drawn from the
+same per-unit generator as the wrapper's: ``agents.policies.probe_error_rng``).
 A unit that ends within the probe (a failure in its first ``probe_steps`` steps) returns
 its probe return whatever the action; its observation sums readings of the vector env's
 next episode after its end (the single wrapper's averages the readings it had), which
@@ -121,9 +123,15 @@ def _vec_env_class():
             self._seeds = commit_units(self._seed, self._next, self.num_envs)
             self._next += self.num_envs
             self._mean = self._probe(self._seeds)
+            mean = self._mean
+            err = self._pipeline.reading_error
+            if err is not None:
+                from agents.policies import add_reading_error, probe_error_rng
+
+                mean = add_reading_error(mean, [probe_error_rng(s) for s in self._seeds], err)
             # NaN only where every unit of the batch ended within the probe (the probe
             # runner then stops before the means): such a unit's action has no effect
-            return np.nan_to_num(self._mean, nan=0.0).astype(self.observation_space.dtype)
+            return np.nan_to_num(mean, nan=0.0).astype(self.observation_space.dtype)
 
         def reset(self):
             self._obs = self._draw()

@@ -652,20 +652,46 @@ class ProbeThenCommit(gym.Wrapper):
         Probe set-point [rpm], [N m] (default the best constant, 1875 rpm / 80 N m).
     probe_steps : int
         Steps at the probe, in [1, 1000] (default :data:`PROBE_STEPS`).
+    ae_bias_db, ae_noise_db : float
+        A training-time error model of the probe's AE reading (``obs_mode="features+ae"``
+        only; default 0, 0: none): each unit's mean reading (the observation's last
+        column) is offset by a draw of ``Normal(ae_bias_db, ae_noise_db)`` [dB], in
+        [-20, 20] dB and [0, 20] dB. The draw comes from
+        ``numpy.random.default_rng([seed, PROBE_NOISE_KEY])`` for the ``seed`` of the
+        unit's ``reset`` (:func:`probe_reading_error`), so the batched training env
+        (:class:`agents.commit.CommitVecEnv`) gives the same reading; a reset without a
+        seed continues the last seeded generator (the first reset must be seeded).
+        Evaluation (:class:`BatchPipeline`) reads the clean mean: the error is a
+        training perturbation (domain randomisation of the sensor between the
+        surrogate and the full simulator; Tobin et al. 2017, "Domain randomization for
+        transferring deep neural networks from simulation to the real world", IROS).
     """
 
     def __init__(
         self, env, speed_rpm: float = RESIDUAL_BASE[0], load_nm: float = RESIDUAL_BASE[1],
-        probe_steps: int = PROBE_STEPS,
+        probe_steps: int = PROBE_STEPS, ae_bias_db: float = 0.0, ae_noise_db: float = 0.0,
     ):  # fmt: skip
         super().__init__(env)
         _require_continuous(env, "ProbeThenCommit")
         _require_1d_box(env, "ProbeThenCommit")
         self.probe_action, self.probe_steps = probe_spec(env, speed_rpm, load_nm, probe_steps)
+        self.reading_error = probe_error_spec(ae_bias_db, ae_noise_db)
+        if self.reading_error is not None:
+            _require_ae(env, "ProbeThenCommit(ae_bias_db, ae_noise_db)")
+        self._error_rng = None
         self._obs = None
         self._end = None
 
     def reset(self, **kwargs):
+        if self.reading_error is not None:
+            seed = kwargs.get("seed")
+            if seed is not None:
+                self._error_rng = probe_error_rng(seed)
+            elif self._error_rng is None:
+                raise ValueError(
+                    "ProbeThenCommit with a reading error (ae_bias_db, ae_noise_db) needs "
+                    "its first reset seeded: reset(seed=...)"
+                )
         obs, info = self.env.reset(**kwargs)
         self._reward, self._energy, self._end = 0.0, 0.0, None
         acc = np.zeros(obs.shape, dtype=np.float64)
@@ -679,7 +705,10 @@ class ProbeThenCommit(gym.Wrapper):
             if term or trunc:
                 self._end = info
                 break
-        self._obs = probe_mean(acc, n, self.observation_space.dtype)
+        mean = acc / max(n, 1)
+        if self.reading_error is not None:
+            mean = add_reading_error(mean[None], [self._error_rng], self.reading_error)[0]
+        self._obs = probe_mean(mean, 1, self.observation_space.dtype)
         return self._obs.copy(), info
 
     def step(self, action):
@@ -706,6 +735,42 @@ def probe_spec(env, speed_rpm=RESIDUAL_BASE[0], load_nm=RESIDUAL_BASE[1],
 
     a = np.asarray(setpoint_to_action(env, speed_rpm, load_nm), dtype=np.float32)
     return a, check_int("probe_steps", probe_steps, 1, 1000)
+
+
+#: Second word of the seed of a unit's probe-reading error generator
+#: (:func:`probe_error_rng`): ``default_rng([unit_seed, PROBE_NOISE_KEY])`` is apart from
+#: the env's own generator of the unit (seeded by ``unit_seed`` alone).
+PROBE_NOISE_KEY = 0x41455F44  # "AE_D"
+
+
+def probe_error_spec(ae_bias_db=0.0, ae_noise_db=0.0):
+    """``(bias, sd)`` [dB] of a probe-reading error model (validated), None if both 0."""
+    b = check_range("ae_bias_db", ae_bias_db, -20.0, 20.0, unit="dB")
+    sd = check_range("ae_noise_db", ae_noise_db, 0.0, 20.0, unit="dB")
+    return None if b == 0.0 and sd == 0.0 else (b, sd)
+
+
+def probe_error_rng(unit_seed) -> np.random.Generator:
+    """The generator of a unit's probe-reading error, keyed on its reset seed."""
+    return np.random.default_rng([int(unit_seed), PROBE_NOISE_KEY])
+
+
+def add_reading_error(mean, rngs, error) -> np.ndarray:
+    """``mean`` (``(n, d)`` float64 probe means) with the last (AE) column of row ``i``
+    offset by one ``Normal(*error)`` draw of ``rngs[i]``: one function for the wrapper
+    and the batched training env (bit-identical readings)."""
+    out = np.array(mean, dtype=np.float64, copy=True)
+    bias, sd = error
+    out[:, -1] += np.array([bias + sd * g.standard_normal() for g in rngs], dtype=np.float64)
+    return out
+
+
+def _require_ae(env, what: str) -> None:
+    mode = getattr(env.unwrapped, "obs_mode", None)
+    if mode != "features+ae":
+        raise ValueError(
+            f'{what} offsets the AE column: needs obs_mode="features+ae", got {mode!r}'
+        )
 
 
 def probe_mean(total, n, dtype) -> np.ndarray:
@@ -781,6 +846,9 @@ class BatchPipeline:
         #: ``(probe action, probe_steps)`` of a :class:`ProbeThenCommit` run (after
         #: :meth:`bind`), else None: the policy probes, then acts once per unit
         self.commit = None
+        #: the run's training-time probe-reading error ``(bias, sd)`` [dB] or None; read
+        #: by the batched training env only (evaluation reads the clean mean)
+        self.reading_error = None
         self._obs_maps = []
         self._act_maps = []
         for k, (path, kw) in enumerate(self.wrappers):
@@ -812,7 +880,12 @@ class BatchPipeline:
                     h = mission_hours(env)
                 self._obs_maps.append(lambda o, i, h=float(h): hours_observation(o, i, h))
             elif path == "agents.policies.ProbeThenCommit":
+                kw = dict(kw)
+                err = {k: kw.pop(k) for k in ("ae_bias_db", "ae_noise_db") if k in kw}
                 self.commit = probe_spec(env, **kw)
+                self.reading_error = probe_error_spec(**err)
+                if self.reading_error is not None:
+                    _require_ae(env, "ProbeThenCommit(ae_bias_db, ae_noise_db)")
             else:
                 raise ValueError(f"env_wrapper {path!r} has no batch map")
         return self

@@ -60,9 +60,11 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: one decision per unit, the set-point for its life, from the mean probe observation.
 #: ``ppo_commit_grid``: the same decision over the 5 x 5 set-point grid
 #: (:class:`agents.policies.SetpointGridActions`, the grid the AE rule chooses from).
+#: ``ppo_commit_grid_noise``: ``ppo_commit_grid`` trained with an error on the probe's AE
+#: reading, sized from the surrogate-vs-full difference on the training units.
 VARIANTS = {
     "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
-    "ppo_commit_grid": "ppo",
+    "ppo_commit_grid": "ppo", "ppo_commit_grid_noise": "ppo",
 }  # fmt: skip
 
 #: Env wrappers allowed in a file's ``env_wrapper`` (rl-zoo3's key), by import path.

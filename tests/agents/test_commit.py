@@ -56,10 +56,25 @@ def _wrapped_grid(**kw):
     return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 5, 5)
 
 
-#: variant -> (its packaged wrappers, the single env they build, commit actions)
+#: ``ppo_commit_grid_noise``'s training-time AE reading error [dB] (bias, sd)
+NOISE = {"ae_bias_db": -0.22, "ae_noise_db": 1.28}
+NOISE_WRAPPERS = [
+    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **NOISE}),
+    GRID_WRAPPERS[1],
+]
+
+
+def _wrapped_grid_noise(**kw):
+    env = gym.make(ENV, **{**KW, **kw})
+    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE), 5, 5)
+
+
+#: variant -> (its packaged wrappers, the single env they build in training, commit
+#: actions, the single env evaluation reads: the clean probe reading)
 VARIANTS = {
-    "ppo_commit": (WRAPPERS, _wrapped, ACTIONS),
-    "ppo_commit_grid": (GRID_WRAPPERS, _wrapped_grid, GRID_ACTIONS),
+    "ppo_commit": (WRAPPERS, _wrapped, ACTIONS, _wrapped),
+    "ppo_commit_grid": (GRID_WRAPPERS, _wrapped_grid, GRID_ACTIONS, _wrapped_grid),
+    "ppo_commit_grid_noise": (NOISE_WRAPPERS, _wrapped_grid_noise, GRID_ACTIONS, _wrapped_grid),
 }
 
 
@@ -86,7 +101,7 @@ def test_commit_vec_env_equals_the_wrapped_single_env(coarse_env, variant):
     """Two batches of 4 units: each observation is the wrapper's probe mean of the same
     unit bit for bit, each reward its whole-life return, ``energy_kwh`` its energy, and
     the second batch holds the next four units (continuous residual and grid actions)."""
-    wrappers, make, actions = VARIANTS[variant]
+    wrappers, make, actions, _ = VARIANTS[variant]
     venv = CommitVecEnv(ENV, KW, 4, BatchPipeline(wrappers), seed=1)
     single = make()
     try:
@@ -146,10 +161,11 @@ def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path, variant
     the single env. The model's float32 matrix products sum in a batch-size-dependent
     order, so continuous actions may differ by a few ulp: the same failures, lives and
     energies equal to float32 rounding (rtol 1e-5, 100 float32 eps); a grid index could
-    only flip on an exact tie of two logits."""
+    only flip on an exact tie of two logits. A run trained with a probe-reading error
+    is evaluated on the clean reading."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    _, make, _ = VARIANTS[variant]
+    make = VARIANTS[variant][3]
     kw = dict(KW)
     d = train(
         variant,
@@ -188,3 +204,80 @@ def _small_hp(tmp_path, variant="ppo_commit"):
     p = tmp_path / f"{variant}_small.yml"
     p.write_text(yaml.safe_dump({ENV: hp}))
     return p
+
+
+def test_reading_error_offsets_the_ae_column_by_the_units_own_draw(coarse_env):
+    """The training-time reading error is an offset of the AE column (the last) alone,
+    by the draw of the unit's keyed generator: with and without it, the same unit's
+    probe observations differ by exactly ``bias + sd * z``, ``z`` the first standard
+    normal of ``default_rng([seed, PROBE_NOISE_KEY])`` (float32 rounding of the sum:
+    rtol 1e-6), and not at all in the 28 vibration features."""
+    from agents.policies import probe_error_rng
+
+    clean, noisy = _wrapped_grid(), _wrapped_grid_noise()
+    try:
+        for s in (HELD_OUT_SEED_START, HELD_OUT_SEED_START + 1):
+            o0, _ = clean.reset(seed=s)
+            o1, _ = noisy.reset(seed=s)
+            z = probe_error_rng(s).standard_normal()
+            np.testing.assert_array_equal(o1[:-1], o0[:-1])
+            np.testing.assert_allclose(
+                o1[-1], np.float64(o0[-1]) + NOISE["ae_bias_db"] + NOISE["ae_noise_db"] * z,
+                rtol=1e-6,
+            )
+    finally:
+        clean.close()
+        noisy.close()
+
+
+def test_reading_error_has_the_asked_mean_and_spread():
+    """Over 4000 units the offsets' mean is ``ae_bias_db`` within 4 standard errors
+    (``sd / sqrt(n)`` = 0.020 dB: a false alarm once in 15,000 runs) and their standard
+    deviation ``ae_noise_db`` within 4 of its standard errors (``sd / sqrt(2 n)``);
+    distinct units draw distinct offsets."""
+    from agents.policies import add_reading_error, probe_error_rng
+
+    n = 4000
+    err = (NOISE["ae_bias_db"], NOISE["ae_noise_db"])
+    d = add_reading_error(np.zeros((n, 29)), [probe_error_rng(1_000_000 + k) for k in range(n)],
+                          err)[:, -1]  # fmt: skip
+    assert abs(d.mean() - err[0]) < 4 * err[1] / np.sqrt(n)
+    assert abs(d.std(ddof=1) - err[1]) < 4 * err[1] / np.sqrt(2 * n)
+    assert np.unique(d).size == n
+
+
+def test_reading_error_is_sized_from_the_training_units():
+    """``ppo_commit_grid_noise``'s error model is the full-minus-surrogate probe reading
+    on the 100 baseline-tuning units (the committed ``probe_fidelity_tuning.json``), to
+    the 0.01 dB the file quotes: not fitted on held-out units."""
+    import json
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[2] / "experiments/results/rl-commit-grid"
+    rec = json.loads((f / "probe_fidelity_tuning.json").read_text())
+    assert rec["units"] == "tuning" and rec["n_units"] == 100
+    kw = dict(next(iter(load_hyperparams("ppo_commit_grid_noise")["env_wrapper"][0].values())))
+    assert kw["ae_bias_db"] == round(rec["difference_db"]["mean"], 2)
+    assert kw["ae_noise_db"] == round(rec["difference_db"]["sd"], 2)
+
+
+def test_reading_error_refuses_what_it_cannot_do(coarse_env):
+    """A clear error: out-of-range sizes name the parameter; the error needs the AE
+    column; its generator needs a seeded first reset."""
+    from simulator._validation import ValidationError
+
+    env = gym.make(ENV, **KW)
+    with pytest.raises(ValidationError, match="ae_noise_db=-1.0 dB is out of range"):
+        ProbeThenCommit(env, ae_noise_db=-1.0)
+    with pytest.raises(ValidationError, match="ae_bias_db"):
+        ProbeThenCommit(env, ae_bias_db=float("nan"))
+    w = ProbeThenCommit(env, ae_noise_db=1.0)
+    with pytest.raises(ValueError, match="first reset seeded"):
+        w.reset()
+    w.close()
+    plain = gym.make(ENV, **{**KW, "obs_mode": "features"})
+    with pytest.raises(ValueError, match='obs_mode="features\\+ae"'):
+        ProbeThenCommit(plain, ae_noise_db=1.0)
+    with pytest.raises(ValueError, match='obs_mode="features\\+ae"'):
+        BatchPipeline(NOISE_WRAPPERS).bind(plain)
+    plain.close()
