@@ -2029,15 +2029,20 @@ def _sim_diff(ctx, name):
 
 
 @keys(
-    ("sim.paper_worst.steps", "sim.paper_worst.min_step_rad", "sim.paper_worst.min_step_s"), "sim"
-)
+    ("sim.paper_worst.steps", "sim.paper_worst.steps_thousand", "sim.paper_worst.min_step_rad",
+     "sim.paper_worst.min_step_s"), "sim",
+)  # fmt: skip
 def _sim_steps(ctx, name):
     """Coupled integrator statistics over the three cycles, paper preset, 3000 rpm /
-    110 N m / 400 um: accepted steps, smallest step [rad] and [s] at the set speed."""
+    110 N m / 400 um: accepted steps (and in thousands), smallest step [rad] and [s] at
+    the set speed. Step-size bookkeeping: the counts differ between CPUs in the fourth
+    digit (docs/physics.md quotes them to the digits that repeat)."""
     r = _sim(ctx, "paper")
     what = name.rsplit(".", 1)[1]
     if what == "steps":
         return r.stats["steps"]
+    if what == "steps_thousand":
+        return r.stats["steps"] / 1000.0
     h = r.stats["min_step_rad"]
     return h if what == "min_step_rad" else h / r.op.omega
 

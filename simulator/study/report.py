@@ -80,7 +80,7 @@ def write_report(out_dir, presets, rows, figs, wall_s) -> dict:
         L.append(f"Force model `{pr[0]['force_model']}`, dynamics `{pr[0]['dynamics']}`.")
         L.append("")
         L.append(
-            "| no | speed [rpm] | load [N m] | c [um] | hmin [um] | at [deg] | F max [N] | "
+            "| no | speed [rpm] | load [N m] | c [um] | hmin [um] | at [deg] | F max [kN] | "
             "U max [m/s] | V max [m/s] | wear eq 28 [mm^3/s] | wear mixed [mm^3/s] | "
             "paper Table III [mm^3/s] | knock |"
         )
@@ -88,7 +88,7 @@ def write_report(out_dir, presets, rows, figs, wall_s) -> dict:
         for r in pr:
             L.append(
                 f"| {r['no']} | {r['speed_rpm']} | {r['load_nm']} | {r['clearance_um']} | "
-                f"{r['hmin_um']:.3f} | {r['hmin_crank_deg']:.0f} | {r['force_max_N']:.0f} | "
+                f"{r['hmin_um']:.3f} | {r['hmin_crank_deg']:.0f} | {r['force_max_N'] * 1e-3:.1f} | "
                 f"{r['U_max_m_s']:.2f} | {r['V_max_m_s']:.3f} | "
                 f"{_fmt(r['wear_rate_paper_mm3_s'])} | "
                 f"{_fmt(r['wear_rate_mixed_mm3_s'])} | {_fmt(r['paper_wear_rate_mm3_s'])} | "
