@@ -156,3 +156,26 @@ def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_pat
     """The same for training seeds 1 and 2 (robustness across seeds)."""
     diff, (lo, hi) = _commit_margin(tmp_path, seed, "ppo_commit_grid", 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+def test_ppo_commit_grid_noise_beats_the_best_constant(coarse_env, tmp_path):
+    """``ppo_commit_grid_noise``: the grid agent trained on a probe AE reading offset by
+    Normal(-0.22, 1.28) dB per unit (the full-minus-surrogate error of the training
+    units), evaluated on the clean reading, must still beat the best constant beyond the
+    noise on the same 200 units after the same 8192 decisions: the noise blurs the
+    context, and the check is that what is learned through it is worth more than the best
+    single grid point. Measured (shared 2-core machine, coarse table) for training seeds
+    0, 1, 2: +11,032 [+3,245, +19,273], +9,507 [+549, +18,494], +10,537 [+2,130, +19,549]
+    kWh (about 800 below the clean-trained grid agent's each). The full-scale result, with
+    its full-fidelity check,
+    is ``experiments/results/rl-commit-grid-noise/``."""
+    diff, (lo, hi) = _commit_margin(tmp_path, 0, "ppo_commit_grid_noise", 8192, GRID_UNITS)
+    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_ppo_commit_grid_noise_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed):
+    """The same for training seeds 1 and 2 (robustness across seeds)."""
+    diff, (lo, hi) = _commit_margin(tmp_path, seed, "ppo_commit_grid_noise", 8192, GRID_UNITS)
+    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
