@@ -166,9 +166,8 @@ def test_ppo_commit_grid_noise_beats_the_best_constant(coarse_env, tmp_path):
     context, and the check is that what is learned through it is worth more than the best
     single grid point. Measured (shared 2-core machine, coarse table) for training seeds
     0, 1, 2: +11,032 [+3,245, +19,273], +9,507 [+549, +18,494], +10,537 [+2,130, +19,549]
-    kWh (about 800 below the clean-trained grid agent's each). The full-scale result, with
-    its full-fidelity check,
-    is ``experiments/results/rl-commit-grid-noise/``."""
+    kWh (356 to 788 below the clean-trained grid agent's on the same seeds). The full-scale
+    result, with its full-fidelity check, is ``experiments/results/rl-commit-grid-noise/``."""
     diff, (lo, hi) = _commit_margin(tmp_path, 0, "ppo_commit_grid_noise", 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
 
