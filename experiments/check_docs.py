@@ -865,46 +865,56 @@ def _rl_voi(ctx, name):
 
 RLC = "experiments/results/rl-commit"
 RLG = "experiments/results/rl-commit-grid"
+RLN = "experiments/results/rl-commit-grid-noise"
+#: key prefix -> (probe-then-commit results folder, its agent)
+_COMMIT_RESULTS = {
+    "rlc": (RLC, "ppo_commit"), "rlg": (RLG, "ppo_commit_grid"),
+    "rln": (RLN, "ppo_commit_grid_noise"),
+}  # fmt: skip
 
 
 @keys(
-    ("rlc.gap_closed_pct.ppo_commit", "rlc.gap_closed_pct.ae_binned",
-     "rlg.gap_closed_pct.ppo_commit_grid", "rlg.gap_closed_pct.ae_binned"),
+    tuple(f"{k}.gap_closed_pct.{pol}" for k, (_, a) in _COMMIT_RESULTS.items()
+          for pol in (a, "ae_binned")),
     "file",
 )  # fmt: skip
 def _rlc_gap(ctx, name):
     """Share of the best-constant-to-oracle IQM gap that a policy of the probe-then-commit
     results closes [%] (``rlc``: ``experiments/results/rl-commit/summary.json``, ``rlg``:
-    ``experiments/results/rl-commit-grid/summary.json``)."""
-    s = ctx.json(f"{RLC if name.startswith('rlc.') else RLG}/summary.json")
+    ``rl-commit-grid/``, ``rln``: ``rl-commit-grid-noise/``)."""
+    s = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/summary.json")
     bc = s["best_constant"]["iqm_energy_kwh"]
     voi = s["oracle"]["iqm_energy_kwh"] - bc
     return 100.0 * (s[name.rsplit(".", 1)[1]]["iqm_energy_kwh"] - bc) / voi
 
 
-@keys(("rlg.commit_changes.min", "rlg.commit_changes.max"), "file")
+@keys(tuple(f"{k}.commit_changes.{q}" for k in ("rlg", "rln") for q in ("min", "max")), "file")
 def _rlg_changes(ctx, name):
     """Fewest / most held-out units (of the full-fidelity probe's) whose committed grid
     point differs between the surrogate and the full-fidelity probe, over the training
-    seeds (``experiments/results/rl-commit-grid/commit_map.json``)."""
-    u = ctx.json(f"{RLG}/commit_map.json")["full_fidelity"]["units"]
+    seeds (``rlg``: ``experiments/results/rl-commit-grid/commit_map.json``, ``rln``:
+    ``rl-commit-grid-noise/``)."""
+    u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")
+    u = u["full_fidelity"]["units"]
     seeds = [k for k in u[0] if k.startswith("seed")]
     n = [sum(r[k]["surrogate"] != r[k]["full"] for r in u) for k in seeds]
     return float(min(n) if name.endswith(".min") else max(n))
 
 
-@keys(("rlg.flips.to_fail", "rlg.flips.to_fail_harder", "rlg.flips.to_survive",
-       "rlg.flips.runs"), "file")  # fmt: skip
+@keys(tuple(f"{k}.flips.{q}" for k in ("rlg", "rln")
+             for q in ("to_fail", "to_fail_harder", "to_survive", "runs")), "file")  # fmt: skip
 def _rlg_flips(ctx, name):
-    """Of ``ppo_commit_grid``'s unit-runs in the full-fidelity check (seeds x units,
-    ``rl-commit-grid/full/units.csv``): those that survive on the surrogate and fail at
-    full fidelity, those of them whose full-fidelity probe committed the unit to a grid
-    point of higher power (``commit_map.json``), those that fail on the surrogate and
-    survive at full fidelity, and the unit-runs in all."""
+    """Of a grid agent's unit-runs in the full-fidelity check (seeds x units,
+    ``<folder>/full/units.csv``; ``rlg``: ``ppo_commit_grid`` in ``rl-commit-grid/``,
+    ``rln``: ``ppo_commit_grid_noise`` in ``rl-commit-grid-noise/``): those that survive
+    on the surrogate and fail at full fidelity, those of them whose full-fidelity probe
+    committed the unit to a grid point of higher power (``commit_map.json``), those that
+    fail on the surrogate and survive at full fidelity, and the unit-runs in all."""
     import pandas as pd
 
-    u = pd.read_csv(os.path.join(ROOT, RLG, "full", "units.csv"))
-    a = u[u.policy == "ppo_commit_grid"].pivot_table(
+    folder, policy = _COMMIT_RESULTS[name.split(".", 1)[0]]
+    u = pd.read_csv(os.path.join(ROOT, folder, "full", "units.csv"))
+    a = u[u.policy == policy].pivot_table(
         index=["run_seed", "unit_seed"], columns="fidelity", values="failed", aggfunc="first"
     )
     kind = name.rsplit(".", 1)[1]
@@ -915,7 +925,8 @@ def _rlg_flips(ctx, name):
     flips = a[(~a["surrogate"]) & (a["full"])].index
     if kind == "to_fail":
         return float(len(flips))
-    cm = {r["unit_seed"]: r for r in ctx.json(f"{RLG}/commit_map.json")["full_fidelity"]["units"]}
+    cm = ctx.json(f"{folder}/commit_map.json")["full_fidelity"]["units"]
+    cm = {r["unit_seed"]: r for r in cm}
 
     def power(sp):
         return sp[0] * sp[1]
@@ -1055,7 +1066,8 @@ def _frame_stack(ctx):
 
 @keys(
     ("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs", "hp.ppo_commit_grid.n_timesteps",
-     "hp.ppo_commit_grid.n_envs", "hp.ppo_commit_grid.ent_coef"),
+     "hp.ppo_commit_grid.n_envs", "hp.ppo_commit_grid.ent_coef",
+     "hp.ppo_commit_grid_noise.n_timesteps"),
     "code",
 )  # fmt: skip
 def _commit_hp(ctx, name):
