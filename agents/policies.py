@@ -658,7 +658,7 @@ class ProbeThenCommit(gym.Wrapper):
         column) is offset by a draw of ``Normal(ae_bias_db, ae_noise_db)`` [dB], in
         [-20, 20] dB and [0, 20] dB. The draw comes from
         ``numpy.random.default_rng([seed, PROBE_NOISE_KEY])`` for the ``seed`` of the
-        unit's ``reset`` (:func:`probe_reading_error`), so the batched training env
+        unit's ``reset`` (:func:`probe_error_rng`), so the batched training env
         (:class:`agents.commit.CommitVecEnv`) gives the same reading; a reset without a
         seed continues the last seeded generator (the first reset must be seeded).
         Evaluation (:class:`BatchPipeline`) reads the clean mean: the error is a
