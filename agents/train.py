@@ -630,6 +630,11 @@ def train(
     except TypeError as exc:
         venv.close()
         raise ValueError(f"hyperparameters of {algo} for {env_id}: {exc}") from None
+    # SB3's default logger makes an empty tempdir/SB3-<time> folder per run; this one
+    # writes nowhere but stdout (at verbose >= 1) and keeps the run in its own folder
+    from stable_baselines3.common.logger import configure
+
+    model.set_logger(configure(str(out), ["stdout"] if verbose else []))
     cb = _episode_stats_callback_class()(progress=progress)
     callbacks = [cb]
     if eval_freq is not None:
