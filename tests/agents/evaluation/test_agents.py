@@ -2,6 +2,7 @@
 the coarse surrogate and reloads to the same deterministic actions; rl-zoo3 itself runs
 the env from ``--gym-packages envs`` when it is installed."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -91,7 +92,9 @@ def test_rl_zoo3_trains_the_env(tmp_path):
         "--env-kwargs",
         "surrogate_grid:'coarse'",
     ]
-    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    # SB3's default logger folder (tempdir/SB3-<time>) goes to the test's folder instead
+    env = {**os.environ, "SB3_LOGDIR": str(tmp_path / "sb3")}
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
     assert p.returncode == 0, p.stderr[-2000:]
 
 
