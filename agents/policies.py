@@ -675,9 +675,7 @@ class ProbeThenCommit(gym.Wrapper):
         _require_continuous(env, "ProbeThenCommit")
         _require_1d_box(env, "ProbeThenCommit")
         self.probe_action, self.probe_steps = probe_spec(env, speed_rpm, load_nm, probe_steps)
-        self.reading_error = probe_error_spec(ae_bias_db, ae_noise_db)
-        if self.reading_error is not None:
-            _require_ae(env, "ProbeThenCommit(ae_bias_db, ae_noise_db)")
+        self.reading_error = probe_error_spec(env, ae_bias_db, ae_noise_db)
         self._error_rng = None
         self._obs = None
         self._end = None
@@ -743,11 +741,20 @@ def probe_spec(env, speed_rpm=RESIDUAL_BASE[0], load_nm=RESIDUAL_BASE[1],
 PROBE_NOISE_KEY = 0x41455F44  # "AE_D"
 
 
-def probe_error_spec(ae_bias_db=0.0, ae_noise_db=0.0):
-    """``(bias, sd)`` [dB] of a probe-reading error model (validated), None if both 0."""
+def probe_error_spec(env, ae_bias_db=0.0, ae_noise_db=0.0):
+    """``(bias, sd)`` [dB] of a probe-reading error model in ``env`` (validated; refused
+    unless ``env`` has the AE column, ``obs_mode="features+ae"``), None if both 0."""
     b = check_range("ae_bias_db", ae_bias_db, -20.0, 20.0, unit="dB")
     sd = check_range("ae_noise_db", ae_noise_db, 0.0, 20.0, unit="dB")
-    return None if b == 0.0 and sd == 0.0 else (b, sd)
+    if b == 0.0 and sd == 0.0:
+        return None
+    mode = getattr(env.unwrapped, "obs_mode", None)
+    if mode != "features+ae":
+        raise ValueError(
+            "ProbeThenCommit(ae_bias_db, ae_noise_db) offsets the AE column: needs "
+            f'obs_mode="features+ae", got {mode!r}'
+        )
+    return b, sd
 
 
 def probe_error_rng(unit_seed) -> np.random.Generator:
@@ -763,14 +770,6 @@ def add_reading_error(mean, rngs, error) -> np.ndarray:
     bias, sd = error
     out[:, -1] += np.array([bias + sd * g.standard_normal() for g in rngs], dtype=np.float64)
     return out
-
-
-def _require_ae(env, what: str) -> None:
-    mode = getattr(env.unwrapped, "obs_mode", None)
-    if mode != "features+ae":
-        raise ValueError(
-            f'{what} offsets the AE column: needs obs_mode="features+ae", got {mode!r}'
-        )
 
 
 def probe_mean(total, n, dtype) -> np.ndarray:
@@ -883,9 +882,7 @@ class BatchPipeline:
                 kw = dict(kw)
                 err = {k: kw.pop(k) for k in ("ae_bias_db", "ae_noise_db") if k in kw}
                 self.commit = probe_spec(env, **kw)
-                self.reading_error = probe_error_spec(**err)
-                if self.reading_error is not None:
-                    _require_ae(env, "ProbeThenCommit(ae_bias_db, ae_noise_db)")
+                self.reading_error = probe_error_spec(env, **err)
             else:
                 raise ValueError(f"env_wrapper {path!r} has no batch map")
         return self

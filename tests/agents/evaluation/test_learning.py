@@ -134,7 +134,8 @@ def test_ppo_commit_beats_its_starting_point_other_seeds(coarse_env, tmp_path, s
 GRID_UNITS = list(range(900_000, 900_200))
 
 
-def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path):
+@pytest.mark.parametrize("variant", ["ppo_commit_grid", "ppo_commit_grid_noise"])
+def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path, variant):
     """Probe, then commit on the 5 x 5 grid (``ppo_commit_grid``, features+ae): a fresh
     policy is uniform over the 25 set-points, one of which is the best constant 1875 rpm /
     80 N m; after 8192 decisions (8 PPO updates of 256 units x 4; about 25 s here) it must
@@ -145,36 +146,23 @@ def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path):
     +11,019 [+2,769, +19,993] kWh; on the first 100 of these units seed 1's lower bound
     was -705 (the reason for 200). The full-scale result (held out, 5 seeds, against the
     tuned AE rule and the oracle, and at full fidelity) is
-    ``experiments/results/rl-commit-grid/``."""
-    diff, (lo, hi) = _commit_margin(tmp_path, 0, "ppo_commit_grid", 8192, GRID_UNITS)
-    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+    ``experiments/results/rl-commit-grid/``.
 
-
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", [1, 2])
-def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed):
-    """The same for training seeds 1 and 2 (robustness across seeds)."""
-    diff, (lo, hi) = _commit_margin(tmp_path, seed, "ppo_commit_grid", 8192, GRID_UNITS)
-    assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
-
-
-def test_ppo_commit_grid_noise_beats_the_best_constant(coarse_env, tmp_path):
-    """``ppo_commit_grid_noise``: the grid agent trained on a probe AE reading offset by
+    ``ppo_commit_grid_noise``: the same agent trained on a probe AE reading offset by
     Normal(-0.22, 1.28) dB per unit (the full-minus-surrogate error of the training
-    units), evaluated on the clean reading, must still beat the best constant beyond the
-    noise on the same 200 units after the same 8192 decisions: the noise blurs the
-    context, and the check is that what is learned through it is worth more than the best
-    single grid point. Measured (shared 2-core machine, coarse table) for training seeds
-    0, 1, 2: +11,032 [+3,245, +19,273], +9,507 [+549, +18,494], +10,537 [+2,130, +19,549]
-    kWh (356 to 788 below the clean-trained grid agent's on the same seeds). The full-scale
-    result, with its full-fidelity check, is ``experiments/results/rl-commit-grid-noise/``."""
-    diff, (lo, hi) = _commit_margin(tmp_path, 0, "ppo_commit_grid_noise", 8192, GRID_UNITS)
+    units), evaluated on the clean reading, must pass the same check: the noise blurs the
+    context, and what is learned through it must still be worth more than the best single
+    grid point. Measured for training seeds 0, 1, 2: +11,032 [+3,245, +19,273], +9,507
+    [+549, +18,494], +10,537 [+2,130, +19,549] kWh (356 to 788 below the clean-trained
+    agent's on the same seeds); full scale: ``experiments/results/rl-commit-grid-noise/``."""
+    diff, (lo, hi) = _commit_margin(tmp_path, 0, variant, 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("variant", ["ppo_commit_grid", "ppo_commit_grid_noise"])
 @pytest.mark.parametrize("seed", [1, 2])
-def test_ppo_commit_grid_noise_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed):
+def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed, variant):
     """The same for training seeds 1 and 2 (robustness across seeds)."""
-    diff, (lo, hi) = _commit_margin(tmp_path, seed, "ppo_commit_grid_noise", 8192, GRID_UNITS)
+    diff, (lo, hi) = _commit_margin(tmp_path, seed, variant, 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
