@@ -149,13 +149,20 @@ def _vec_env_class():
             df, _ = self._runner.run(self._seeds, pol)
             if not np.array_equal(pol.probe.mean, self._mean, equal_nan=True):
                 raise RuntimeError("the probe readings differ between runs: the env is not seeded")
-            rewards = df["return_kwh"].to_numpy(dtype=np.float32)
+            from agents.policies import priced_return
+
+            ret = priced_return(
+                df["return_kwh"].to_numpy(dtype=np.float64),
+                df["failed"].to_numpy(dtype=bool),
+                self._pipeline.failure_price,
+            )
+            rewards = ret.astype(np.float32)
             obs_old = self._obs
             infos = []
             for i, r in enumerate(df.itertuples()):
                 infos.append(
                     {
-                        "episode": {"r": float(r.return_kwh), "l": int(r.steps), "t": 0.0},
+                        "episode": {"r": float(ret[i]), "l": int(r.steps), "t": 0.0},
                         "energy_kwh": float(r.energy_kwh),
                         "operating_hours": float(r.life_h),
                         "failure": None if r.failure == "none" else str(r.failure),

@@ -665,20 +665,31 @@ class ProbeThenCommit(gym.Wrapper):
         training perturbation (domain randomisation of the sensor between the
         surrogate and the full simulator; Tobin et al. 2017, "Domain randomization for
         transferring deep neural networks from simulation to the real world", IROS).
+    failure_price_kwh : float
+        A training-time price of a failure [kWh], in [0, 1e7] (default 0: none): the
+        decision's reward is the episode's return less this much if the unit's life
+        ended in a failure (``terminated``), on top of the env's own
+        ``failure_penalty_kwh``. A risk-averse objective for a policy that will meet a
+        model it was not trained on (the full simulator): it moves the commit map
+        towards set-points that fail less often. ``info["energy_kwh"]`` is unchanged,
+        and evaluation (:class:`BatchPipeline`) scores the env's own return.
     """
 
     def __init__(
         self, env, speed_rpm: float = RESIDUAL_BASE[0], load_nm: float = RESIDUAL_BASE[1],
         probe_steps: int = PROBE_STEPS, ae_bias_db: float = 0.0, ae_noise_db: float = 0.0,
+        failure_price_kwh: float = 0.0,
     ):  # fmt: skip
         super().__init__(env)
         _require_continuous(env, "ProbeThenCommit")
         _require_1d_box(env, "ProbeThenCommit")
         self.probe_action, self.probe_steps = probe_spec(env, speed_rpm, load_nm, probe_steps)
         self.reading_error = probe_error_spec(env, ae_bias_db, ae_noise_db)
+        self.failure_price = failure_price_spec(failure_price_kwh)
         self._error_rng = None
         self._obs = None
         self._end = None
+        self._failed = False
 
     def reset(self, **kwargs):
         if self.reading_error is not None:
@@ -691,7 +702,7 @@ class ProbeThenCommit(gym.Wrapper):
                     "its first reset seeded: reset(seed=...)"
                 )
         obs, info = self.env.reset(**kwargs)
-        self._reward, self._energy, self._end = 0.0, 0.0, None
+        self._reward, self._energy, self._end, self._failed = 0.0, 0.0, None, False
         acc = np.zeros(obs.shape, dtype=np.float64)
         n = 0
         for _ in range(self.probe_steps):
@@ -701,7 +712,7 @@ class ProbeThenCommit(gym.Wrapper):
             acc += obs
             n += 1
             if term or trunc:
-                self._end = info
+                self._end, self._failed = info, bool(term)
                 break
         mean = acc / max(n, 1)
         if self.reading_error is not None:
@@ -718,11 +729,11 @@ class ProbeThenCommit(gym.Wrapper):
             self._reward += float(r)
             self._energy += float(step_info.get("energy_kwh", 0.0))
             if term or trunc:
-                info = step_info
+                info, self._failed = step_info, bool(term)
         info = dict(info)
         info["energy_kwh"] = self._energy
         obs, self._obs = self._obs, None
-        return obs, self._reward, True, False, info
+        return obs, priced_return(self._reward, self._failed, self.failure_price), True, False, info
 
 
 def probe_spec(env, speed_rpm=RESIDUAL_BASE[0], load_nm=RESIDUAL_BASE[1],
@@ -755,6 +766,18 @@ def probe_error_spec(env, ae_bias_db=0.0, ae_noise_db=0.0):
             f'obs_mode="features+ae", got {mode!r}'
         )
     return b, sd
+
+
+def failure_price_spec(failure_price_kwh=0.0) -> float:
+    """A commit run's training-time price of a failure [kWh], validated: [0, 1e7]."""
+    return float(check_range("failure_price_kwh", failure_price_kwh, 0.0, 1e7, unit="kWh"))
+
+
+def priced_return(ret, failed, price):
+    """The training reward of a commit decision: the return ``ret`` [kWh] less ``price``
+    where the life ``failed``; one function for the wrapper and the batched training env
+    (arrays or scalars)."""
+    return ret - price * failed if price else ret
 
 
 def probe_error_rng(unit_seed) -> np.random.Generator:
@@ -848,6 +871,9 @@ class BatchPipeline:
         #: the run's training-time probe-reading error ``(bias, sd)`` [dB] or None; read
         #: by the batched training env only (evaluation reads the clean mean)
         self.reading_error = None
+        #: the run's training-time price of a failure [kWh] (0: none); read by the
+        #: batched training env only (evaluation scores the env's return)
+        self.failure_price = 0.0
         self._obs_maps = []
         self._act_maps = []
         for k, (path, kw) in enumerate(self.wrappers):
@@ -881,6 +907,7 @@ class BatchPipeline:
             elif path == "agents.policies.ProbeThenCommit":
                 kw = dict(kw)
                 err = {k: kw.pop(k) for k in ("ae_bias_db", "ae_noise_db") if k in kw}
+                self.failure_price = failure_price_spec(kw.pop("failure_price_kwh", 0.0))
                 self.commit = probe_spec(env, **kw)
                 self.reading_error = probe_error_spec(env, **err)
             else:

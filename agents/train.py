@@ -64,7 +64,7 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: reading, sized from the surrogate-vs-full difference on the training units.
 VARIANTS = {
     "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
-    "ppo_commit_grid": "ppo", "ppo_commit_grid_noise": "ppo",
+    "ppo_commit_grid": "ppo", "ppo_commit_grid_noise": "ppo", "ppo_commit_grid_risk": "ppo",
 }  # fmt: skip
 
 #: Env wrappers allowed in a file's ``env_wrapper`` (rl-zoo3's key), by import path.

@@ -69,12 +69,26 @@ def _wrapped_grid_noise(**kw):
     return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE), 5, 5)
 
 
+#: ``ppo_commit_grid_risk``'s training-time price of a failure [kWh], on top of the noise
+PRICE = {"failure_price_kwh": 80000.0}
+RISK_WRAPPERS = [
+    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **NOISE, **PRICE}),
+    GRID_WRAPPERS[1],
+]
+
+
+def _wrapped_grid_risk(**kw):
+    env = gym.make(ENV, **{**KW, **kw})
+    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE, **PRICE), 5, 5)
+
+
 #: variant -> (its packaged wrappers, the single env they build in training, commit
 #: actions, the single env evaluation reads: the clean probe reading)
 VARIANTS = {
     "ppo_commit": (WRAPPERS, _wrapped, ACTIONS, _wrapped),
     "ppo_commit_grid": (GRID_WRAPPERS, _wrapped_grid, GRID_ACTIONS, _wrapped_grid),
     "ppo_commit_grid_noise": (NOISE_WRAPPERS, _wrapped_grid_noise, GRID_ACTIONS, _wrapped_grid),
+    "ppo_commit_grid_risk": (RISK_WRAPPERS, _wrapped_grid_risk, GRID_ACTIONS, _wrapped_grid),
 }
 
 
