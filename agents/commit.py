@@ -20,7 +20,9 @@ with the committed actions (the probe rerun first: the env is seeded, so the pro
 readings repeat exactly; checked), then draws the next batch and runs its probe (a
 runner truncated after the probe), whose mean observations are the next observation
 (offset by the wrapper's training-time AE reading error, if it has one, drawn from the
-same per-unit generator as the wrapper's: ``agents.policies.probe_error_rng``).
+same per-unit generator as the wrapper's: ``agents.policies.probe_error_rng``); the
+rewards are the lives' returns less the wrapper's training-time ``failure_price_kwh``
+where a life failed (``agents.policies.priced_return``, the wrapper's function).
 A unit that ends within the probe (a failure in its first ``probe_steps`` steps) returns
 its probe return whatever the action; its observation sums readings of the vector env's
 next episode after its end (the single wrapper's averages the readings it had), which

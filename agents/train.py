@@ -62,6 +62,8 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: (:class:`agents.policies.SetpointGridActions`, the grid the AE rule chooses from).
 #: ``ppo_commit_grid_noise``: ``ppo_commit_grid`` trained with an error on the probe's AE
 #: reading, sized from the surrogate-vs-full difference on the training units.
+#: ``ppo_commit_grid_risk``: ``ppo_commit_grid_noise`` with a failure priced at a further
+#: 80,000 kWh in training (a risk-averse objective; evaluation scores the env's return).
 VARIANTS = {
     "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
     "ppo_commit_grid": "ppo", "ppo_commit_grid_noise": "ppo", "ppo_commit_grid_risk": "ppo",

@@ -176,7 +176,8 @@ def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path, variant
     order, so continuous actions may differ by a few ulp: the same failures, lives and
     energies equal to float32 rounding (rtol 1e-5, 100 float32 eps); a grid index could
     only flip on an exact tie of two logits. A run trained with a probe-reading error
-    is evaluated on the clean reading."""
+    is evaluated on the clean reading, and one trained with a failure price is scored
+    by the env's own return (the returns of the unpriced wrapper)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     make = VARIANTS[variant][3]
@@ -207,6 +208,7 @@ def test_trained_commit_agent_evaluates_as_trained(coarse_env, tmp_path, variant
         assert row["failed"] == (info["failure"] is not None)
         np.testing.assert_allclose(row["life_h"], info["operating_hours"], rtol=1e-5)
         np.testing.assert_allclose(row["energy_kwh"], info["energy_kwh"], rtol=1e-5)
+        np.testing.assert_allclose(row["return_kwh"], ret, rtol=1e-5)
     w.close()
 
 
@@ -295,3 +297,57 @@ def test_reading_error_refuses_what_it_cannot_do(coarse_env):
     with pytest.raises(ValueError, match='obs_mode="features\\+ae"'):
         BatchPipeline(NOISE_WRAPPERS).bind(plain)
     plain.close()
+
+
+def test_failure_price_lowers_a_failed_lifes_reward_only(coarse_env):
+    """The training-time price of a failure is a shift of the decision's reward by
+    exactly ``-failure_price_kwh`` where the life ended in a failure (``terminated``),
+    and nothing where it survived: with and without the price, the same unit under the
+    same committed grid point has the same observation, energy, life and failure mode,
+    and rewards that differ by the price or by 0 (the shift is one float64 subtraction:
+    exact to the rounding of the 1e5-kWh-sized return, rtol 1e-12). The corner 3000 rpm /
+    110 N m (grid index 24) fails within these 60-step lives and 1875 / 80 (index 7) survives
+    on these units, so both branches are taken."""
+    plain, priced = _wrapped_grid_noise(), _wrapped_grid_risk()
+    branches = set()
+    try:
+        for s in (HELD_OUT_SEED_START, HELD_OUT_SEED_START + 1):
+            for a in (7, 24):
+                o0, _ = plain.reset(seed=s)
+                o1, _ = priced.reset(seed=s)
+                np.testing.assert_array_equal(o1, o0)
+                _, r0, _, _, i0 = plain.step(a)
+                _, r1, _, _, i1 = priced.step(a)
+                assert i1["energy_kwh"] == i0["energy_kwh"]
+                assert i1["operating_hours"] == i0["operating_hours"]
+                assert i1["failure"] == i0["failure"]
+                failed = i0["failure"] is not None
+                branches.add(failed)
+                np.testing.assert_allclose(
+                    r1, r0 - PRICE["failure_price_kwh"] * failed, rtol=1e-12
+                )
+    finally:
+        plain.close()
+        priced.close()
+    assert branches == {True, False}
+
+
+def test_failure_price_is_validated_and_training_only(coarse_env):
+    """A clear error names the parameter and its range (the wrapper and the batch
+    pipeline alike); the pipeline carries the run's price (for the batched training env:
+    evaluation scores the env's return, checked in
+    ``test_trained_commit_agent_evaluates_as_trained``)."""
+    from simulator._validation import ValidationError
+
+    env = gym.make(ENV, **KW)
+    with pytest.raises(ValidationError, match="failure_price_kwh=-1.0 kWh is out of range"):
+        ProbeThenCommit(env, failure_price_kwh=-1.0)
+    with pytest.raises(ValidationError, match="failure_price_kwh"):
+        ProbeThenCommit(env, failure_price_kwh=float("inf"))
+    bad = [("agents.policies.ProbeThenCommit", {**BASE, "failure_price_kwh": 2e7}),
+           GRID_WRAPPERS[1]]  # fmt: skip
+    with pytest.raises(ValidationError, match="failure_price_kwh=2"):
+        BatchPipeline(bad).bind(env)
+    assert BatchPipeline(RISK_WRAPPERS).bind(env).failure_price == PRICE["failure_price_kwh"]
+    assert BatchPipeline(NOISE_WRAPPERS).bind(env).failure_price == 0.0
+    env.close()
