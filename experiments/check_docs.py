@@ -866,11 +866,14 @@ def _rl_voi(ctx, name):
 RLC = "experiments/results/rl-commit"
 RLG = "experiments/results/rl-commit-grid"
 RLN = "experiments/results/rl-commit-grid-noise"
+RLR = "experiments/results/rl-commit-grid-risk"
 #: key prefix -> (probe-then-commit results folder, its agent)
 _COMMIT_RESULTS = {
     "rlc": (RLC, "ppo_commit"), "rlg": (RLG, "ppo_commit_grid"),
-    "rln": (RLN, "ppo_commit_grid_noise"),
+    "rln": (RLN, "ppo_commit_grid_noise"), "rlr": (RLR, "ppo_commit_grid_risk"),
 }  # fmt: skip
+#: the grid agents' prefixes (commit maps and full-fidelity flips)
+_GRID_RESULTS = ("rlg", "rln", "rlr")
 
 
 @keys(
@@ -881,19 +884,20 @@ _COMMIT_RESULTS = {
 def _rlc_gap(ctx, name):
     """Share of the best-constant-to-oracle IQM gap that a policy of the probe-then-commit
     results closes [%] (``rlc``: ``experiments/results/rl-commit/summary.json``, ``rlg``:
-    ``rl-commit-grid/``, ``rln``: ``rl-commit-grid-noise/``)."""
+    ``rl-commit-grid/``, ``rln``: ``rl-commit-grid-noise/``, ``rlr``:
+    ``rl-commit-grid-risk/``)."""
     s = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/summary.json")
     bc = s["best_constant"]["iqm_energy_kwh"]
     voi = s["oracle"]["iqm_energy_kwh"] - bc
     return 100.0 * (s[name.rsplit(".", 1)[1]]["iqm_energy_kwh"] - bc) / voi
 
 
-@keys(tuple(f"{k}.commit_changes.{q}" for k in ("rlg", "rln") for q in ("min", "max")), "file")
+@keys(tuple(f"{k}.commit_changes.{q}" for k in _GRID_RESULTS for q in ("min", "max")), "file")
 def _rlg_changes(ctx, name):
     """Fewest / most held-out units (of the full-fidelity probe's) whose committed grid
     point differs between the surrogate and the full-fidelity probe, over the training
     seeds (``rlg``: ``experiments/results/rl-commit-grid/commit_map.json``, ``rln``:
-    ``rl-commit-grid-noise/``)."""
+    ``rl-commit-grid-noise/``, ``rlr``: ``rl-commit-grid-risk/``)."""
     u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")
     u = u["full_fidelity"]["units"]
     seeds = [k for k in u[0] if k.startswith("seed")]
@@ -901,12 +905,13 @@ def _rlg_changes(ctx, name):
     return float(min(n) if name.endswith(".min") else max(n))
 
 
-@keys(tuple(f"{k}.flips.{q}" for k in ("rlg", "rln")
+@keys(tuple(f"{k}.flips.{q}" for k in _GRID_RESULTS
              for q in ("to_fail", "to_fail_harder", "to_survive", "runs")), "file")  # fmt: skip
 def _rlg_flips(ctx, name):
     """Of a grid agent's unit-runs in the full-fidelity check (seeds x units,
     ``<folder>/full/units.csv``; ``rlg``: ``ppo_commit_grid`` in ``rl-commit-grid/``,
-    ``rln``: ``ppo_commit_grid_noise`` in ``rl-commit-grid-noise/``): those that survive
+    ``rln``: ``ppo_commit_grid_noise`` in ``rl-commit-grid-noise/``, ``rlr``:
+    ``ppo_commit_grid_risk`` in ``rl-commit-grid-risk/``): those that survive
     on the surrogate and fail at full fidelity, those of them whose full-fidelity probe
     committed the unit to a grid point of higher power (``commit_map.json``), those that
     fail on the surrogate and survive at full fidelity, and the unit-runs in all."""
@@ -1067,7 +1072,7 @@ def _frame_stack(ctx):
 @keys(
     ("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs", "hp.ppo_commit_grid.n_timesteps",
      "hp.ppo_commit_grid.n_envs", "hp.ppo_commit_grid.ent_coef",
-     "hp.ppo_commit_grid_noise.n_timesteps"),
+     "hp.ppo_commit_grid_noise.n_timesteps", "hp.ppo_commit_grid_risk.n_timesteps"),
     "code",
 )  # fmt: skip
 def _commit_hp(ctx, name):
@@ -1078,6 +1083,22 @@ def _commit_hp(ctx, name):
     _, variant, field = name.split(".")
     with open(os.path.join(ROOT, "agents", "hyperparams", f"{variant}.yml")) as f:
         return float(yaml.safe_load(f)["bigend/BearingWear-v1"][field])
+
+
+@keys(("hp.ppo_commit_grid_risk.failure_price_kwh", "hp.ppo_commit_grid_risk.failure_cost_kwh"),
+      "code")  # fmt: skip
+def _commit_price(ctx, name):
+    """``ppo_commit_grid_risk``'s training-time price of a failure (its
+    ``ProbeThenCommit`` wrapper's ``failure_price_kwh``) and the whole cost of a failure in
+    its training, with the env's own ``failure_penalty_kwh`` [kWh]."""
+    from agents.train import load_hyperparams
+    from envs.backend import EnvPhysics
+
+    w = load_hyperparams("ppo_commit_grid_risk")["env_wrapper"][0]
+    price = float(w["agents.policies.ProbeThenCommit"]["failure_price_kwh"])
+    if name.endswith("price_kwh"):
+        return price
+    return price + EnvPhysics().failure_penalty_kwh
 
 
 @key("eval.thresholds", "code")

@@ -85,25 +85,39 @@ COMMIT_KW = {**COARSE, "obs_mode": "features+ae", "max_episode_steps": 200}
 COMMIT_UNITS = list(range(900_000, 900_100))
 
 
-def _commit_margin(tmp_path, seed, variant="ppo_commit", n_timesteps=4096, units=None):
-    """IQM return of an ``n_timesteps``-decision ``variant`` run minus that of the best
-    constant, 1875 rpm / 80 N m (``ppo_commit``'s starting point), on fixed units
-    (``units``, default :data:`COMMIT_UNITS`; paired), with the stratified bootstrap
-    95 % CI."""
+#: per-unit tables of the commit runs of this module, by (variant, seed, decisions, units):
+#: a run is deterministic in these, so two checks of one run share its training
+_COMMIT_TABLES = {}
+
+
+def _commit_tables(tmp_path, seed, variant="ppo_commit", n_timesteps=4096, units=None):
+    """Per-unit tables of an ``n_timesteps``-decision ``variant`` run (training seed
+    ``seed``) and of the best constant, 1875 rpm / 80 N m (``ppo_commit``'s starting
+    point), on fixed units (``units``, default :data:`COMMIT_UNITS`)."""
     from agents.evaluation.baselines import ConstantSetpoint
 
-    r = UnitRunner(ENV_V1, COMMIT_KW)
-    try:
-        d = train(
-            variant, env_id=ENV_V1, n_timesteps=n_timesteps, seed=seed, out_dir=tmp_path,
-            env_kwargs_override=COMMIT_KW,
-        )  # fmt: skip
-        agent, _, _ = load_agent(d, env=r.single_env())
-        units = COMMIT_UNITS if units is None else units
-        ag, _ = r.run(units, agent.batched())
-        bc, _ = r.run(units, ConstantSetpoint(1875.0, 80.0))
-    finally:
-        r.close()
+    units = COMMIT_UNITS if units is None else units
+    key = (variant, seed, n_timesteps, tuple(units))
+    if key not in _COMMIT_TABLES:
+        r = UnitRunner(ENV_V1, COMMIT_KW)
+        try:
+            d = train(
+                variant, env_id=ENV_V1, n_timesteps=n_timesteps, seed=seed, out_dir=tmp_path,
+                env_kwargs_override=COMMIT_KW,
+            )  # fmt: skip
+            agent, _, _ = load_agent(d, env=r.single_env())
+            ag, _ = r.run(units, agent.batched())
+            bc, _ = r.run(units, ConstantSetpoint(1875.0, 80.0))
+        finally:
+            r.close()
+        _COMMIT_TABLES[key] = (ag, bc)
+    return _COMMIT_TABLES[key]
+
+
+def _commit_margin(tmp_path, seed, variant="ppo_commit", n_timesteps=4096, units=None):
+    """IQM return of a ``variant`` run minus that of the best constant on fixed units
+    (paired; :func:`_commit_tables`), with the stratified bootstrap 95 % CI."""
+    ag, bc = _commit_tables(tmp_path, seed, variant, n_timesteps, units)
     return _return_gain(ag, bc, seed)
 
 
@@ -166,3 +180,44 @@ def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_pat
     """The same for training seeds 1 and 2 (robustness across seeds)."""
     diff, (lo, hi) = _commit_margin(tmp_path, seed, variant, 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
+
+
+def _fewer_failures(tmp_path, seed):
+    """Units (of :data:`GRID_UNITS`) that the ``ppo_commit_grid_noise`` run of ``seed``
+    fails and the ``ppo_commit_grid_risk`` run of the same seed survives, and the other
+    way, and the one-sided exact sign test's p-value on those discordant units."""
+    from scipy.stats import binomtest
+
+    noise, _ = _commit_tables(tmp_path, seed, "ppo_commit_grid_noise", 8192, GRID_UNITS)
+    risk, _ = _commit_tables(tmp_path, seed, "ppo_commit_grid_risk", 8192, GRID_UNITS)
+    fn, fr = noise["failed"].to_numpy(), risk["failed"].to_numpy()
+    b, c = int((fn & ~fr).sum()), int((fr & ~fn).sum())
+    p = binomtest(b, b + c, 0.5, alternative="greater").pvalue if b + c else 1.0
+    return b, c, p
+
+
+def test_failure_price_makes_the_grid_agent_fail_less(coarse_env, tmp_path):
+    """``ppo_commit_grid_risk`` is ``ppo_commit_grid_noise`` with a failure priced at a
+    further 80,000 kWh in training; trained on the same seed and budget (8192 decisions)
+    it must fail fewer of the 200 fixed units, beyond the noise: of the units where the
+    two runs differ, the priced run must survive where the unpriced fails more often than
+    a fair coin would give (one-sided exact sign test, p < 0.01: a false alarm once in
+    100 if the price changed nothing). Measured (shared 2-core machine, coarse table,
+    200-step lives) for training seeds 0, 1, 2: 21 -> 12, 29 -> 14 and 17 -> 14 failures,
+    discordant units 9-0, 15-0 and 3-0 (p = 0.002, 3e-5, 0.125). What the price costs at
+    this budget: mean energy 51,902 / 49,593 / 51,113 kWh against the unpriced runs'
+    61,137 / 58,772 / 62,287 (the constant 1875 rpm / 80 N m: 50,638), so the priced run
+    does not beat that constant's return beyond the noise here (its gains' CIs contain
+    0), and the check is the failures. Full scale: ``experiments/results/rl-commit-grid-risk/``."""
+    b, c, p = _fewer_failures(tmp_path, 0)
+    assert p < 0.01, f"priced run survives where the unpriced fails on {b} units, {c} the other way"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_failure_price_makes_the_grid_agent_fail_less_other_seeds(coarse_env, tmp_path, seed):
+    """The direction for training seeds 1 and 2: more units saved by the price than lost
+    (seed 2's 3-0 is not significant alone, p = 0.125; the sign test at p < 0.01 is
+    seed 0's)."""
+    b, c, _ = _fewer_failures(tmp_path, seed)
+    assert b > c, f"priced run survives where the unpriced fails on {b} units, {c} the other way"
