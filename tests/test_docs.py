@@ -160,7 +160,7 @@ def test_committed_retention_is_what_its_units_give():
     from rl_results import retention_from_units
     from rl_retention import _same
 
-    for name in ("rl-commit", "rl-commit-grid", "rl-commit-grid-noise"):
+    for name in ("rl-commit", "rl-commit-grid", "rl-commit-grid-noise", "rl-commit-grid-risk"):
         res = os.path.join(ROOT, "experiments", "results", name)
         with open(os.path.join(res, "protocol.json")) as f:
             proto = json.load(f)
