@@ -940,48 +940,24 @@ def _rlg_flips(ctx, name):
                      for rs, us in flips))  # fmt: skip
 
 
-_LOSS_KEYS = ("changed_runs", "changed_share_pct", "same_mean_kwh", "best_constant_mean_kwh",
+_LOSS_KEYS = ("moved_runs", "moved_share_pct", "same_mean_kwh", "best_constant_mean_kwh",
               "same_fail_flips")  # fmt: skip
 
 
 @keys(tuple(f"{k}.loss.{q}" for k in _GRID_RESULTS for q in _LOSS_KEYS), "file")
 def _rlg_loss(ctx, name):
-    """Where a grid agent's energy goes between the surrogate and the full simulator, over
-    its unit-runs of the full-fidelity check (``<folder>/full/units.csv`` with
-    ``commit_map.json``): the unit-runs whose committed grid point differs between the
-    two probe readings, their share of the summed energy difference (full minus
-    surrogate) [%], the mean difference of the others [kWh] and of the best constant on
-    the same units [kWh], and the others that survive on the surrogate and fail at full
-    fidelity."""
-    import pandas as pd
+    """Where a grid agent's energy goes between the surrogate and the full simulator
+    (``experiments/rl_fidelity_loss.py`` on ``<folder>/full/units.csv`` with
+    ``commit_map.json``): the unit-runs the full-fidelity probe moved to another grid
+    point, their share of the summed energy difference (full minus surrogate) [%], the
+    mean difference of the others [kWh] and of the best constant on the same units
+    [kWh], and the others that survive on the surrogate and fail at full fidelity."""
+    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    from rl_fidelity_loss import fidelity_loss
 
     folder, policy = _COMMIT_RESULTS[name.split(".", 1)[0]]
-    u = pd.read_csv(os.path.join(ROOT, folder, "full", "units.csv"))
-    a = u[u.policy == policy].pivot_table(
-        index=["run_seed", "unit_seed"], columns="fidelity", values=["energy_kwh", "failed"],
-        aggfunc="first",
-    )  # fmt: skip
-    d = a["energy_kwh"]["full"] - a["energy_kwh"]["surrogate"]
-    cm = ctx.json(f"{folder}/commit_map.json")["full_fidelity"]["units"]
-    cm = {r["unit_seed"]: r for r in cm}
-    changed = pd.Series(
-        [cm[us][f"seed{rs}"]["surrogate"] != cm[us][f"seed{rs}"]["full"] for rs, us in a.index],
-        index=a.index,
-    )
-    q = name.rsplit(".", 1)[1]
-    if q == "changed_runs":
-        return float(changed.sum())
-    if q == "changed_share_pct":
-        return 100.0 * float(d[changed].sum() / d.sum())
-    if q == "same_mean_kwh":
-        return float(d[~changed].mean())
-    if q == "same_fail_flips":
-        f = a["failed"].astype(bool)
-        return float((f["full"] & ~f["surrogate"] & ~changed).sum())
-    b = u[u.policy == "best_constant"].pivot_table(
-        index="unit_seed", columns="fidelity", values="energy_kwh", aggfunc="first"
-    )
-    return float((b["full"] - b["surrogate"]).mean())
+    rec = ctx.once(f"loss:{folder}", lambda: fidelity_loss(os.path.join(ROOT, folder), policy))
+    return float(rec[name.rsplit(".", 1)[1]])
 
 
 @key("rl.threshold_gain_kwh", "file")

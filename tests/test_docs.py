@@ -172,3 +172,48 @@ def test_committed_retention_is_what_its_units_give():
             rule="ae_binned" in old,
         )  # fmt: skip
         assert _same(new, old), name
+
+
+def test_committed_fidelity_loss_is_what_its_units_give():
+    """Each grid folder's ``fidelity_loss.json`` (quoted in docs/evaluation.md) is what
+    ``experiments/rl_fidelity_loss.py`` computes now from the committed ``full/units.csv``
+    and ``commit_map.json`` (the same sums: equal to float rounding, rel 1e-12), and its
+    split is a partition: moved and same unit-runs add up to all of them and to the whole
+    energy difference, and every fail-only-at-full unit-run is in one of the two counts
+    (the folder's ``retention`` flips)."""
+    import json
+
+    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    from rl_fidelity_loss import fidelity_loss, unit_runs
+
+    for name, policy in (("rl-commit-grid", "ppo_commit_grid"),
+                         ("rl-commit-grid-noise", "ppo_commit_grid_noise"),
+                         ("rl-commit-grid-risk", "ppo_commit_grid_risk")):  # fmt: skip
+        res = os.path.join(ROOT, "experiments", "results", name)
+        with open(os.path.join(res, "fidelity_loss.json")) as f:
+            old = json.load(f)
+        new = fidelity_loss(res, policy)
+        for k, v in new.items():
+            assert old[k] == pytest.approx(v, rel=1e-12) if isinstance(v, float) else old[k] == v
+        a, _ = unit_runs(res, policy)
+        d = a["energy_full"] - a["energy_surrogate"]
+        same = d[~a["moved"]]
+        assert new["moved_runs"] + len(same) == new["unit_runs"] == len(a)
+        moved_sum = new["moved_share_pct"] / 100 * new["energy_difference_kwh"]
+        total = moved_sum + same.sum()
+        assert total == pytest.approx(new["energy_difference_kwh"], rel=1e-12)
+        flips = int((a["failed_full"] & ~a["failed_surrogate"]).sum())
+        assert new["same_fail_flips"] + new["moved_fail_flips"] == flips
+
+
+def test_fidelity_loss_refuses_what_it_cannot_split(tmp_path):
+    """A clear error: a folder without the full-fidelity check or its commit map, and a
+    policy that the check did not run."""
+    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    from rl_fidelity_loss import fidelity_loss
+
+    with pytest.raises(FileNotFoundError, match="commit map"):
+        fidelity_loss(tmp_path, "ppo_commit_grid")
+    res = os.path.join(ROOT, "experiments", "results", "rl-commit-grid")
+    with pytest.raises(ValueError, match="policy='ppo'"):
+        fidelity_loss(res, "ppo")
