@@ -915,29 +915,25 @@ def _rlg_flips(ctx, name):
     on the surrogate and fail at full fidelity, those of them whose full-fidelity probe
     committed the unit to a grid point of higher power (``commit_map.json``), those that
     fail on the surrogate and survive at full fidelity, and the unit-runs in all."""
-    import pandas as pd
-
     folder, policy = _COMMIT_RESULTS[name.split(".", 1)[0]]
-    u = pd.read_csv(os.path.join(ROOT, folder, "full", "units.csv"))
-    a = u[u.policy == policy].pivot_table(
-        index=["run_seed", "unit_seed"], columns="fidelity", values="failed", aggfunc="first"
-    )
+    a, _ = _unit_runs(ctx, folder, policy)
     kind = name.rsplit(".", 1)[1]
     if kind == "runs":
         return float(len(a))
     if kind == "to_survive":
-        return float(((a["surrogate"]) & (~a["full"])).sum())
-    flips = a[(~a["surrogate"]) & (a["full"])].index
+        return float((a["failed_surrogate"] & ~a["failed_full"]).sum())
+    flips = a[~a["failed_surrogate"] & a["failed_full"]]
     if kind == "to_fail":
         return float(len(flips))
-    cm = ctx.json(f"{folder}/commit_map.json")["full_fidelity"]["units"]
-    cm = {r["unit_seed"]: r for r in cm}
+    return float((flips["power_full"] > flips["power_surrogate"]).sum())
 
-    def power(sp):
-        return sp[0] * sp[1]
 
-    return float(sum(power(cm[us][f"seed{rs}"]["full"]) > power(cm[us][f"seed{rs}"]["surrogate"])
-                     for rs, us in flips))  # fmt: skip
+def _unit_runs(ctx, folder, policy):
+    """``experiments/rl_fidelity_loss.unit_runs`` of a grid folder (read once)."""
+    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    from rl_fidelity_loss import unit_runs
+
+    return ctx.once(f"unit_runs:{folder}", lambda: unit_runs(os.path.join(ROOT, folder), policy))
 
 
 _LOSS_KEYS = ("moved_runs", "moved_share_pct", "same_mean_kwh", "best_constant_mean_kwh",
@@ -952,11 +948,11 @@ def _rlg_loss(ctx, name):
     point, their share of the summed energy difference (full minus surrogate) [%], the
     mean difference of the others [kWh] and of the best constant on the same units
     [kWh], and the others that survive on the surrogate and fail at full fidelity."""
-    sys.path.insert(0, os.path.join(ROOT, "experiments"))
+    folder, policy = _COMMIT_RESULTS[name.split(".", 1)[0]]
+    runs = _unit_runs(ctx, folder, policy)  # puts experiments/ on the path
     from rl_fidelity_loss import fidelity_loss
 
-    folder, policy = _COMMIT_RESULTS[name.split(".", 1)[0]]
-    rec = ctx.once(f"loss:{folder}", lambda: fidelity_loss(os.path.join(ROOT, folder), policy))
+    rec = ctx.once(f"loss:{folder}", lambda: fidelity_loss(None, policy, runs))
     return float(rec[name.rsplit(".", 1)[1]])
 
 

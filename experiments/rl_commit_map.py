@@ -161,11 +161,9 @@ def _compare_full(rec, res, runs_dir, args) -> dict:
 
 
 def figure(rec, path: Path) -> None:
-    import matplotlib
+    from simulator.plotting import _plt, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _plt()
     u = rec["units"]
     lv = np.array([r["probe_level_db"] for r in u])
     order = np.argsort(lv)
@@ -184,11 +182,7 @@ def figure(rec, path: Path) -> None:
     ax.set_title("What each unit is committed to, by its probe reading (held-out units)")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> int:

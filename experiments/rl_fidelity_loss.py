@@ -41,8 +41,9 @@ def build_parser():
 def unit_runs(results, policy):
     """``(agent, best)``: the agent's unit-runs of the full-fidelity check, indexed by
     (run seed, unit seed), with columns ``energy_surrogate``, ``energy_full`` [kWh],
-    ``failed_surrogate``, ``failed_full`` and ``moved`` (committed grid point differs
-    between the two probe readings), and the best constant's units with the two energies.
+    ``failed_surrogate``, ``failed_full``, ``power_surrogate``, ``power_full`` (speed x
+    load of the grid point committed from each probe reading [rpm N m]) and ``moved``
+    (the two differ), and the best constant's units with the two energies.
     Refuses a folder without both files or whose commit map lacks a unit-run."""
     import pandas as pd
 
@@ -69,11 +70,12 @@ def unit_runs(results, policy):
     with open(results / "commit_map.json", encoding="utf-8") as f:
         cm = {r["unit_seed"]: r for r in json.load(f)["full_fidelity"]["units"]}
     try:
-        out["moved"] = [
-            cm[us][f"seed{rs}"]["surrogate"] != cm[us][f"seed{rs}"]["full"] for rs, us in out.index
-        ]
+        sp = {f: [cm[us][f"seed{rs}"][f] for rs, us in out.index] for f in ("surrogate", "full")}
     except KeyError as e:
         raise ValueError(f"{results}/commit_map.json has no commit for unit-run {e}") from None
+    out["moved"] = [a != b for a, b in zip(sp["surrogate"], sp["full"], strict=True)]
+    for fid, v in sp.items():
+        out[f"power_{fid}"] = [float(x[0] * x[1]) for x in v]
     b = u[u.policy == "best_constant"].pivot_table(
         index="unit_seed", columns="fidelity", values="energy_kwh", aggfunc="first"
     )
@@ -81,12 +83,12 @@ def unit_runs(results, policy):
     return out, best
 
 
-def fidelity_loss(results, policy) -> dict:
+def fidelity_loss(results, policy, runs=None) -> dict:
     """The split of :func:`unit_runs`: unit-runs in all and moved, the moved ones' share
     of the summed energy difference (full minus surrogate) [%], the mean difference of
     the others and of the best constant's units [kWh], and the others that survive on the
-    surrogate and fail at full fidelity."""
-    a, best = unit_runs(results, policy)
+    surrogate and fail at full fidelity. ``runs``: :func:`unit_runs`'s tables, if read."""
+    a, best = runs if runs is not None else unit_runs(results, policy)
     d = a["energy_full"] - a["energy_surrogate"]
     same = ~a["moved"]
     return {
@@ -102,13 +104,11 @@ def fidelity_loss(results, policy) -> dict:
     }
 
 
-def figure(results, policy, rec, path: Path) -> None:
-    import matplotlib
+def figure(runs, policy, rec, path: Path) -> None:
+    from simulator.plotting import _plt, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    a, best = unit_runs(results, policy)
+    plt = _plt()
+    a, best = runs
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
     k = 1e-3
     ax.scatter(best["energy_surrogate"] * k, best["energy_full"] * k, s=28, marker="s",
@@ -130,19 +130,16 @@ def figure(results, policy, rec, path: Path) -> None:
     ax.set_title("Full fidelity against the surrogate, per unit-run")
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".tmp-{path.name}")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path)
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     t = time.time()
     res = Path(args.results)
-    rec = fidelity_loss(res, args.algo)
-    figure(res, args.algo, rec, res / "figures" / "fidelity_loss.png")
+    runs = unit_runs(res, args.algo)
+    rec = fidelity_loss(res, args.algo, runs)
+    figure(runs, args.algo, rec, res / "figures" / "fidelity_loss.png")
     rec["wall_s"] = round(time.time() - t, 1)
     write_json(res / "fidelity_loss.json", rec)
     print(f"wrote {res}/fidelity_loss.json and figures/fidelity_loss.png in {rec['wall_s']} s")
