@@ -20,7 +20,9 @@ with the committed actions (the probe rerun first: the env is seeded, so the pro
 readings repeat exactly; checked), then draws the next batch and runs its probe (a
 runner truncated after the probe), whose mean observations are the next observation
 (offset by the wrapper's training-time AE reading error, if it has one, drawn from the
-same per-unit generator as the wrapper's: ``agents.policies.probe_error_rng``); the
+same per-unit generator as the wrapper's: ``agents.policies.probe_error_rng``; the
+one-hot of the AE bin where the wrapper bins the reading:
+``agents.policies.commit_observation``); the
 rewards are the lives' returns less the wrapper's training-time ``failure_price_kwh``
 where a life failed (``agents.policies.priced_return``, the wrapper's function).
 A unit that ends within the probe (a failure in its first ``probe_steps`` steps) returns
@@ -103,7 +105,12 @@ def _vec_env_class():
             else:
                 act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
             self.render_mode = None  # read by VecEnv.__init__ (nothing renders)
-            super().__init__(int(n_envs), single.observation_space, act_space)
+            obs_space = single.observation_space
+            if pipeline.ae_bins is not None:
+                from agents.policies import commit_observation_space
+
+                obs_space = commit_observation_space(pipeline.ae_bins)
+            super().__init__(int(n_envs), obs_space, act_space)
             self._seed = int(seed)
             self._next = 0  # units drawn so far
             self._seeds = None
@@ -131,9 +138,12 @@ def _vec_env_class():
                 from agents.policies import add_reading_error, probe_error_rng
 
                 mean = add_reading_error(mean, [probe_error_rng(s) for s in self._seeds], err)
+            from agents.policies import commit_observation
+
             # NaN only where every unit of the batch ended within the probe (the probe
             # runner then stops before the means): such a unit's action has no effect
-            return np.nan_to_num(mean, nan=0.0).astype(self.observation_space.dtype)
+            mean = np.nan_to_num(mean, nan=0.0)
+            return commit_observation(mean, self._pipeline.ae_bins, self.observation_space.dtype)
 
         def reset(self):
             self._obs = self._draw()

@@ -64,6 +64,8 @@ __all__ = [
     "ProbeThenCommit",
     "ProbeCommitBatch",
     "probe_mean",
+    "ae_bin",
+    "commit_observation",
     "PROBE_STEPS",
 ]
 
@@ -673,12 +675,21 @@ class ProbeThenCommit(gym.Wrapper):
         model it was not trained on (the full simulator): it moves the commit map
         towards set-points that fail less often. ``info["energy_kwh"]`` is unchanged,
         and evaluation (:class:`BatchPipeline`) scores the env's own return.
+    ae_bins_db : sequence of float, optional
+        Bin edges of the AE reading [dB] (``obs_mode="features+ae"`` only; 1 to 20
+        edges, finite and increasing; default None: the whole mean observation). Where
+        given, the decision's observation is the one-hot of the bin the mean AE reading
+        falls in (:func:`ae_bin`, ``len(edges) + 1`` bins) and nothing else: the AE
+        rule's information (:class:`agents.evaluation.baselines.AEBinnedSetpoint`), with
+        the set-point of each bin learned instead of tabulated. A reading that moves
+        between fidelities changes the decision only where it crosses an edge. Applied
+        at training and at evaluation alike (after the training-time reading error).
     """
 
     def __init__(
         self, env, speed_rpm: float = RESIDUAL_BASE[0], load_nm: float = RESIDUAL_BASE[1],
         probe_steps: int = PROBE_STEPS, ae_bias_db: float = 0.0, ae_noise_db: float = 0.0,
-        failure_price_kwh: float = 0.0,
+        failure_price_kwh: float = 0.0, ae_bins_db=None,
     ):  # fmt: skip
         super().__init__(env)
         _require_continuous(env, "ProbeThenCommit")
@@ -686,6 +697,9 @@ class ProbeThenCommit(gym.Wrapper):
         self.probe_action, self.probe_steps = probe_spec(env, speed_rpm, load_nm, probe_steps)
         self.reading_error = probe_error_spec(env, ae_bias_db, ae_noise_db)
         self.failure_price = failure_price_spec(failure_price_kwh)
+        self.ae_bins = ae_bins_spec(env, ae_bins_db)
+        if self.ae_bins is not None:
+            self.observation_space = commit_observation_space(self.ae_bins)
         self._error_rng = None
         self._obs = None
         self._end = None
@@ -717,7 +731,7 @@ class ProbeThenCommit(gym.Wrapper):
         mean = acc / max(n, 1)
         if self.reading_error is not None:
             mean = add_reading_error(mean[None], [self._error_rng], self.reading_error)[0]
-        self._obs = probe_mean(mean, 1, self.observation_space.dtype)
+        self._obs = commit_observation(mean[None], self.ae_bins, self.observation_space.dtype)[0]
         return self._obs.copy(), info
 
     def step(self, action):
@@ -771,6 +785,56 @@ def probe_error_spec(env, ae_bias_db=0.0, ae_noise_db=0.0):
 def failure_price_spec(failure_price_kwh=0.0) -> float:
     """A commit run's training-time price of a failure [kWh], validated: [0, 1e7]."""
     return float(check_range("failure_price_kwh", failure_price_kwh, 0.0, 1e7, unit="kWh"))
+
+
+def ae_bin(edges, levels) -> np.ndarray:
+    """The bin of each AE reading: ``searchsorted(edges, levels, side="right")`` (a
+    reading equal to an edge goes to the upper bin; ``len(edges) + 1`` bins)."""
+    return np.searchsorted(np.asarray(edges, dtype=np.float64), levels, side="right")
+
+
+def ae_bins_spec(env, ae_bins_db=None):
+    """The AE bin edges of a commit run [dB], validated (1 to 20, finite, increasing;
+    refused unless ``env`` has the AE column), as a float64 array; None if not given."""
+    if ae_bins_db is None:
+        return None
+    try:
+        edges = np.asarray([float(e) for e in ae_bins_db], dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"ae_bins_db={ae_bins_db!r} must be a sequence of 1 to 20 numbers [dB]"
+        ) from None
+    if not 1 <= edges.size <= 20:
+        raise ValueError(f"ae_bins_db has {edges.size} edges; allowed 1 to 20")
+    if not np.all(np.isfinite(edges)) or np.any(np.diff(edges) <= 0):
+        raise ValueError(f"ae_bins_db={list(edges)} must be finite and increasing [dB]")
+    mode = getattr(env.unwrapped, "obs_mode", None)
+    if mode != "features+ae":
+        raise ValueError(
+            f'ProbeThenCommit(ae_bins_db) bins the AE column: needs obs_mode="features+ae", '
+            f"got {mode!r}"
+        )
+    return edges
+
+
+def commit_observation_space(edges) -> spaces.Box:
+    """The decision's observation space of a binned commit run: a one-hot of
+    ``len(edges) + 1`` bins."""
+    return spaces.Box(0.0, 1.0, (len(edges) + 1,), dtype=np.float32)
+
+
+def commit_observation(mean, edges, dtype=np.float32) -> np.ndarray:
+    """The decision's observations of a commit run from ``(n, d)`` float64 probe means:
+    the means as ``dtype`` (:func:`probe_mean`), or, with AE bin ``edges``, the one-hot
+    of each row's AE bin (the last column; float32). One function for the wrapper, the
+    batched training env and evaluation."""
+    mean = np.asarray(mean, dtype=np.float64)
+    if edges is None:
+        return probe_mean(mean, 1, dtype)
+    k = ae_bin(edges, mean[:, -1])
+    out = np.zeros((mean.shape[0], len(edges) + 1), dtype=np.float32)
+    out[np.arange(mean.shape[0]), k] = 1.0
+    return out
 
 
 def priced_return(ret, failed, price):
@@ -874,6 +938,9 @@ class BatchPipeline:
         #: the run's training-time price of a failure [kWh] (0: none); read by the
         #: batched training env only (evaluation scores the env's return)
         self.failure_price = 0.0
+        #: the run's AE bin edges [dB] (:func:`ae_bins_spec`) or None: the decision sees
+        #: the one-hot of the probe reading's bin (:func:`commit_observation`)
+        self.ae_bins = None
         self._obs_maps = []
         self._act_maps = []
         for k, (path, kw) in enumerate(self.wrappers):
@@ -908,6 +975,7 @@ class BatchPipeline:
                 kw = dict(kw)
                 err = {k: kw.pop(k) for k in ("ae_bias_db", "ae_noise_db") if k in kw}
                 self.failure_price = failure_price_spec(kw.pop("failure_price_kwh", 0.0))
+                self.ae_bins = ae_bins_spec(env, kw.pop("ae_bins_db", None))
                 self.commit = probe_spec(env, **kw)
                 self.reading_error = probe_error_spec(env, **err)
             else:

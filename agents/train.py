@@ -64,9 +64,12 @@ ALGOS = ("ppo", "a2c", "sac", "recurrentppo")
 #: reading, sized from the surrogate-vs-full difference on the training units.
 #: ``ppo_commit_grid_risk``: ``ppo_commit_grid_noise`` with a failure priced at a further
 #: 80,000 kWh in training (a risk-averse objective; evaluation scores the env's return).
+#: ``ppo_commit_binned``: ``ppo_commit_grid`` seeing only the AE rule's bin of the probe
+#: reading (a one-hot; the rule's edges), the grid point of each bin learned.
 VARIANTS = {
     "ppo_framestack": "ppo", "ppo_residual": "ppo", "sac_residual": "sac", "ppo_commit": "ppo",
     "ppo_commit_grid": "ppo", "ppo_commit_grid_noise": "ppo", "ppo_commit_grid_risk": "ppo",
+    "ppo_commit_binned": "ppo",
 }  # fmt: skip
 
 #: Env wrappers allowed in a file's ``env_wrapper`` (rl-zoo3's key), by import path.

@@ -173,7 +173,7 @@ def _train_all(jobs, workers, progress):
 STEP_COST = {
     "ppo": 1.0, "ppo_framestack": 1.1, "a2c": 1.0, "sac": 4.0, "recurrentppo": 6.0,
     "ppo_commit": 100.0, "ppo_commit_grid": 100.0, "ppo_commit_grid_noise": 100.0,
-    "ppo_commit_grid_risk": 100.0,
+    "ppo_commit_grid_risk": 100.0, "ppo_commit_binned": 100.0,
 }  # fmt: skip
 
 

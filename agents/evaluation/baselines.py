@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agents.policies import ae_bin
 from simulator._validation import check_range
 
 __all__ = [
@@ -191,12 +192,6 @@ class KnockDerating:
             f"KnockDerating(threshold={self.threshold:g}, before={self.before}, "
             f"after={self.after}, latch={self.latch})"
         )
-
-
-def ae_bin(edges, levels) -> np.ndarray:
-    """The AE rule's bin of each reading: ``searchsorted(edges, levels, side="right")``
-    (a reading equal to an edge goes to the upper bin; ``len(edges) + 1`` bins)."""
-    return np.searchsorted(np.asarray(edges, dtype=np.float64), levels, side="right")
 
 
 class AEBinnedSetpoint:

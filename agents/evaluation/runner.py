@@ -402,7 +402,8 @@ class SB3Policy:
         ``action_table`` when given. A run trained with
         :class:`agents.policies.ProbeThenCommit` probes: each unit runs the probe
         set-point for the probe's steps, the model sees the mean of the observations after
-        them (:func:`agents.policies.probe_mean`, as the wrapper does) once, and the unit
+        them (or its AE bin's one-hot: :func:`agents.policies.commit_observation`, as the
+        wrapper does) once, and the unit
         holds the model's action from then on.
     """
 
@@ -462,10 +463,10 @@ class SB3Policy:
         return self.pipeline.action(action)
 
     def _commit(self, idx, mean):
-        from agents.policies import probe_mean
+        from agents.policies import commit_observation
 
         self._start = np.ones(idx.size, dtype=bool)
-        return self._predict(probe_mean(mean, 1, np.float32))
+        return self._predict(commit_observation(mean, self.pipeline.ae_bins, np.float32))
 
     def act(self, obs, info=None):
         x = np.asarray(obs, dtype=np.float32)

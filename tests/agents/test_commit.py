@@ -82,6 +82,22 @@ def _wrapped_grid_risk(**kw):
     return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE, **PRICE), 5, 5)
 
 
+#: ``ppo_commit_binned``'s AE bin edges [dB]: the AE rule's, tuned on the baseline-tuning
+#: units of the grid agent's results (checked against that file below)
+RULE_FILE = "experiments/results/rl-commit-grid/baselines.json"
+BINS = {"ae_bins_db": [1.5851938724517822, 11.834237051010133, 19.9949010848999,
+                       29.290357303619388]}  # fmt: skip
+BINNED_WRAPPERS = [
+    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **BINS}),
+    GRID_WRAPPERS[1],
+]
+
+
+def _wrapped_binned(**kw):
+    env = gym.make(ENV, **{**KW, **kw})
+    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **BINS), 5, 5)
+
+
 #: variant -> (its packaged wrappers, the single env they build in training, commit
 #: actions, the single env evaluation reads: the clean probe reading)
 VARIANTS = {
@@ -89,6 +105,7 @@ VARIANTS = {
     "ppo_commit_grid": (GRID_WRAPPERS, _wrapped_grid, GRID_ACTIONS, _wrapped_grid),
     "ppo_commit_grid_noise": (NOISE_WRAPPERS, _wrapped_grid_noise, GRID_ACTIONS, _wrapped_grid),
     "ppo_commit_grid_risk": (RISK_WRAPPERS, _wrapped_grid_risk, GRID_ACTIONS, _wrapped_grid),
+    "ppo_commit_binned": (BINNED_WRAPPERS, _wrapped_binned, GRID_ACTIONS, _wrapped_binned),
 }
 
 
