@@ -794,20 +794,24 @@ def ae_bin(edges, levels) -> np.ndarray:
 
 
 def ae_bins_spec(env, ae_bins_db=None):
-    """The AE bin edges of a commit run [dB], validated (1 to 20, finite, increasing;
-    refused unless ``env`` has the AE column), as a float64 array; None if not given."""
+    """The AE bin edges of a commit run [dB], validated (1 to 20 edges, each in
+    [-200, 200] dB, increasing; refused unless ``env`` has the AE column), as a float64
+    array; None if not given."""
+    from simulator._validation import ValidationError
+
     if ae_bins_db is None:
         return None
-    try:
-        edges = np.asarray([float(e) for e in ae_bins_db], dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"ae_bins_db={ae_bins_db!r} must be a sequence of 1 to 20 numbers [dB]"
-        ) from None
-    if not 1 <= edges.size <= 20:
-        raise ValueError(f"ae_bins_db has {edges.size} edges; allowed 1 to 20")
-    if not np.all(np.isfinite(edges)) or np.any(np.diff(edges) <= 0):
-        raise ValueError(f"ae_bins_db={list(edges)} must be finite and increasing [dB]")
+    if isinstance(ae_bins_db, (str, bytes)) or not hasattr(ae_bins_db, "__len__"):
+        raise ValidationError(f"ae_bins_db={ae_bins_db!r} must be a sequence of 1 to 20 edges [dB]")
+    if not 1 <= len(ae_bins_db) <= 20:
+        raise ValidationError(f"ae_bins_db has {len(ae_bins_db)} edges; allowed 1 to 20")
+    edges = np.array(
+        [check_range(f"ae_bins_db[{i}]", e, -200.0, 200.0, unit="dB")
+         for i, e in enumerate(ae_bins_db)],
+        dtype=np.float64,
+    )  # fmt: skip
+    if np.any(np.diff(edges) <= 0):
+        raise ValidationError(f"ae_bins_db={list(edges)} must be increasing [dB]")
     mode = getattr(env.unwrapped, "obs_mode", None)
     if mode != "features+ae":
         raise ValueError(

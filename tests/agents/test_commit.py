@@ -368,3 +368,78 @@ def test_failure_price_is_validated_and_training_only(coarse_env):
     assert BatchPipeline(RISK_WRAPPERS).bind(env).failure_price == PRICE["failure_price_kwh"]
     assert BatchPipeline(NOISE_WRAPPERS).bind(env).failure_price == 0.0
     env.close()
+
+
+def test_binned_edges_are_the_ae_rules():
+    """``ppo_commit_binned`` reads the AE rule's bins: its edges are the rule's
+    (``edges_db`` of the committed ``baselines.json``, tuned on the 100 baseline-tuning
+    units), exactly, so the agent and the rule decide from the same information."""
+    import json
+    from pathlib import Path
+
+    rec = json.loads((Path(__file__).resolve().parents[2] / RULE_FILE).read_text())
+    kw = dict(next(iter(load_hyperparams("ppo_commit_binned")["env_wrapper"][0].values())))
+    assert kw["ae_bins_db"] == rec["ae_binned"]["edges_db"] == BINS["ae_bins_db"]
+    assert load_hyperparams("ppo_commit_binned")["normalize"]["norm_obs"] is False
+
+
+def test_binned_observation_is_the_one_hot_of_the_ae_bin(coarse_env):
+    """With bin edges the decision sees exactly one 1, at the bin of the unbinned
+    wrapper's mean AE reading of the same unit (``numpy.searchsorted``, right side, the
+    rule's ``AEBinnedSetpoint`` convention: a reading on an edge goes up), and zeros
+    elsewhere; the batch function agrees on the edge cases (below the first edge,
+    on an edge, above the last)."""
+    from agents.evaluation.baselines import AEBinnedSetpoint
+    from agents.policies import commit_observation
+
+    edges = BINS["ae_bins_db"]
+    plain = _wrapped_grid()
+    binned = SetpointGridActions(ProbeThenCommit(gym.make(ENV, **KW), ae_bins_db=edges), 5, 5)
+    assert binned.observation_space.shape == (5,)
+    seen = set()
+    for s in range(COMMIT_SEED_START, COMMIT_SEED_START + 12):
+        o, _ = plain.reset(seed=s)
+        b, _ = binned.reset(seed=s)
+        k = int(np.searchsorted(edges, float(o[-1]), side="right"))
+        expect = np.zeros(5, dtype=np.float32)
+        expect[k] = 1.0
+        np.testing.assert_array_equal(b, expect)
+        seen.add(k)
+    assert len(seen) >= 2  # the readings of these units span more than one bin
+    plain.close()
+    binned.close()
+    mean = np.array([[0.0, -3.0], [0.0, edges[1]], [0.0, 40.0]])
+    got = commit_observation(mean, np.asarray(edges))
+    np.testing.assert_array_equal(np.argmax(got, axis=1), [0, 2, 4])
+    np.testing.assert_array_equal(got.sum(axis=1), [1.0, 1.0, 1.0])
+    rule = AEBinnedSetpoint((1875.0, 80.0), 4, edges, [(1875.0, 80.0)] * 5)
+    np.testing.assert_array_equal(
+        np.argmax(got, axis=1), np.searchsorted(rule.edges, mean[:, -1], side="right")
+    )
+
+
+def test_binned_observation_refuses_what_it_cannot_do(coarse_env):
+    """Clear errors naming ``ae_bins_db``: too few or too many edges, an edge out of
+    range or not a number, edges not increasing, and no AE column to bin."""
+    from simulator._validation import ValidationError
+
+    env = gym.make(ENV, **KW)
+    with pytest.raises(ValidationError, match="ae_bins_db has 0 edges; allowed 1 to 20"):
+        ProbeThenCommit(env, ae_bins_db=[])
+    with pytest.raises(ValidationError, match="allowed 1 to 20"):
+        ProbeThenCommit(env, ae_bins_db=list(range(21)))
+    with pytest.raises(ValidationError, match=r"ae_bins_db\[1\]=1000.0 dB is out of range"):
+        ProbeThenCommit(env, ae_bins_db=[1.0, 1000.0])
+    with pytest.raises(ValidationError, match=r"ae_bins_db\[0\]"):
+        ProbeThenCommit(env, ae_bins_db=[float("nan")])
+    with pytest.raises(ValidationError, match="must be increasing"):
+        ProbeThenCommit(env, ae_bins_db=[2.0, 2.0])
+    with pytest.raises(ValidationError, match="sequence of 1 to 20 edges"):
+        ProbeThenCommit(env, ae_bins_db="1,2")
+    env.close()
+    plain = gym.make(ENV, **{**KW, "obs_mode": "features"})
+    with pytest.raises(ValueError, match='obs_mode="features\\+ae"'):
+        ProbeThenCommit(plain, ae_bins_db=[1.0])
+    with pytest.raises(ValueError, match='obs_mode="features\\+ae"'):
+        BatchPipeline(BINNED_WRAPPERS).bind(plain)
+    plain.close()

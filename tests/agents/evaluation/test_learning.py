@@ -148,7 +148,11 @@ def test_ppo_commit_beats_its_starting_point_other_seeds(coarse_env, tmp_path, s
 GRID_UNITS = list(range(900_000, 900_200))
 
 
-@pytest.mark.parametrize("variant", ["ppo_commit_grid", "ppo_commit_grid_noise"])
+#: the grid agents held to the check below
+GRID_VARIANTS = ["ppo_commit_grid", "ppo_commit_grid_noise", "ppo_commit_binned"]
+
+
+@pytest.mark.parametrize("variant", GRID_VARIANTS)
 def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path, variant):
     """Probe, then commit on the 5 x 5 grid (``ppo_commit_grid``, features+ae): a fresh
     policy is uniform over the 25 set-points, one of which is the best constant 1875 rpm /
@@ -168,13 +172,21 @@ def test_ppo_commit_grid_beats_the_best_constant(coarse_env, tmp_path, variant):
     context, and what is learned through it must still be worth more than the best single
     grid point. Measured for training seeds 0, 1, 2: +11,032 [+3,245, +19,273], +9,507
     [+549, +18,494], +10,537 [+2,130, +19,549] kWh (356 to 788 below the clean-trained
-    agent's on the same seeds); full scale: ``experiments/results/rl-commit-grid-noise/``."""
+    agent's on the same seeds); full scale: ``experiments/results/rl-commit-grid-noise/``.
+
+    ``ppo_commit_binned``: the same decision seeing only the one-hot of the AE rule's
+    bin of the reading (5 bins, the rule's edges, tuned on the default table's training
+    units), so what it learns is a grid point per bin: that must also be worth more than
+    the best single grid point. Measured for training seeds 0, 1, 2: +12,219 [+4,964,
+    +20,315], +12,219 [+4,591, +19,788], +11,977 [+4,138, +20,244] kWh (seeds 0 and 1
+    chose the same five points; 31 failures of 200 against the constant's 101); full
+    scale: ``experiments/results/rl-commit-binned/``."""
     diff, (lo, hi) = _commit_margin(tmp_path, 0, variant, 8192, GRID_UNITS)
     assert lo > 0.0, f"IQM return gain over 1875/80 {diff:.0f} kWh, CI [{lo:.0f}, {hi:.0f}]"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("variant", ["ppo_commit_grid", "ppo_commit_grid_noise"])
+@pytest.mark.parametrize("variant", GRID_VARIANTS)
 @pytest.mark.parametrize("seed", [1, 2])
 def test_ppo_commit_grid_beats_the_best_constant_other_seeds(coarse_env, tmp_path, seed, variant):
     """The same for training seeds 1 and 2 (robustness across seeds)."""
