@@ -867,13 +867,15 @@ RLC = "experiments/results/rl-commit"
 RLG = "experiments/results/rl-commit-grid"
 RLN = "experiments/results/rl-commit-grid-noise"
 RLR = "experiments/results/rl-commit-grid-risk"
+RLB = "experiments/results/rl-commit-binned"
 #: key prefix -> (probe-then-commit results folder, its agent)
 _COMMIT_RESULTS = {
     "rlc": (RLC, "ppo_commit"), "rlg": (RLG, "ppo_commit_grid"),
     "rln": (RLN, "ppo_commit_grid_noise"), "rlr": (RLR, "ppo_commit_grid_risk"),
+    "rlb": (RLB, "ppo_commit_binned"),
 }  # fmt: skip
 #: the grid agents' prefixes (commit maps and full-fidelity flips)
-_GRID_RESULTS = ("rlg", "rln", "rlr")
+_GRID_RESULTS = ("rlg", "rln", "rlr", "rlb")
 
 
 @keys(
@@ -885,7 +887,7 @@ def _rlc_gap(ctx, name):
     """Share of the best-constant-to-oracle IQM gap that a policy of the probe-then-commit
     results closes [%] (``rlc``: ``experiments/results/rl-commit/summary.json``, ``rlg``:
     ``rl-commit-grid/``, ``rln``: ``rl-commit-grid-noise/``, ``rlr``:
-    ``rl-commit-grid-risk/``)."""
+    ``rl-commit-grid-risk/``, ``rlb``: ``rl-commit-binned/``)."""
     s = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/summary.json")
     bc = s["best_constant"]["iqm_energy_kwh"]
     voi = s["oracle"]["iqm_energy_kwh"] - bc
@@ -897,12 +899,24 @@ def _rlg_changes(ctx, name):
     """Fewest / most held-out units (of the full-fidelity probe's) whose committed grid
     point differs between the surrogate and the full-fidelity probe, over the training
     seeds (``rlg``: ``experiments/results/rl-commit-grid/commit_map.json``, ``rln``:
-    ``rl-commit-grid-noise/``, ``rlr``: ``rl-commit-grid-risk/``)."""
+    ``rl-commit-grid-noise/``, ``rlr``: ``rl-commit-grid-risk/``, ``rlb``:
+    ``rl-commit-binned/``)."""
     u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")
     u = u["full_fidelity"]["units"]
     seeds = [k for k in u[0] if k.startswith("seed")]
     n = [sum(r[k]["surrogate"] != r[k]["full"] for r in u) for k in seeds]
     return float(min(n) if name.endswith(".min") else max(n))
+
+
+@keys(tuple(f"{k}.rule_agreement_pct" for k in _GRID_RESULTS), "file")
+def _rlg_rule_agreement(ctx, name):
+    """Share of a grid agent's held-out unit-runs on the surrogate (units x training
+    seeds, ``<folder>/commit_map.json``) that it commits to the AE rule's set-point of
+    the same unit [%]."""
+    u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")["units"]
+    seeds = [k for k in u[0] if k.startswith("seed")]
+    same = [r[k] == r["ae_binned"] for r in u for k in seeds]
+    return 100.0 * sum(same) / len(same)
 
 
 @keys(tuple(f"{k}.flips.{q}" for k in _GRID_RESULTS
@@ -911,7 +925,8 @@ def _rlg_flips(ctx, name):
     """Of a grid agent's unit-runs in the full-fidelity check (seeds x units,
     ``<folder>/full/units.csv``; ``rlg``: ``ppo_commit_grid`` in ``rl-commit-grid/``,
     ``rln``: ``ppo_commit_grid_noise`` in ``rl-commit-grid-noise/``, ``rlr``:
-    ``ppo_commit_grid_risk`` in ``rl-commit-grid-risk/``): those that survive
+    ``ppo_commit_grid_risk`` in ``rl-commit-grid-risk/``, ``rlb``: ``ppo_commit_binned``
+    in ``rl-commit-binned/``): those that survive
     on the surrogate and fail at full fidelity, those of them whose full-fidelity probe
     committed the unit to a grid point of higher power (``commit_map.json``), those that
     fail on the surrogate and survive at full fidelity, and the unit-runs in all."""
@@ -1088,7 +1103,8 @@ def _frame_stack(ctx):
 @keys(
     ("hp.ppo_commit.n_timesteps", "hp.ppo_commit.n_envs", "hp.ppo_commit_grid.n_timesteps",
      "hp.ppo_commit_grid.n_envs", "hp.ppo_commit_grid.ent_coef",
-     "hp.ppo_commit_grid_noise.n_timesteps", "hp.ppo_commit_grid_risk.n_timesteps"),
+     "hp.ppo_commit_grid_noise.n_timesteps", "hp.ppo_commit_grid_risk.n_timesteps",
+     "hp.ppo_commit_binned.n_timesteps"),
     "code",
 )  # fmt: skip
 def _commit_hp(ctx, name):

@@ -119,7 +119,8 @@ def figure(runs, policy, rec, path: Path) -> None:
     m = a[a["moved"]]
     ax.scatter(m["energy_surrogate"] * k, m["energy_full"] * k, s=34, color="tab:red", marker="x",
                label=f"moved by the full probe ({len(m)}; "
-               f"{rec['moved_share_pct']:.0f} % of the loss)")  # fmt: skip
+               f"{rec['moved_share_pct']:.0f} % of the "
+               f"{'loss' if rec['energy_difference_kwh'] < 0 else 'net gain'})")  # fmt: skip
     hi = 1.05 * k * max(a[["energy_surrogate", "energy_full"]].to_numpy().max(),
                         best.to_numpy().max())  # fmt: skip
     ax.plot([0, hi], [0, hi], color="k", lw=0.8)

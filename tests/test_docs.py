@@ -160,7 +160,8 @@ def test_committed_retention_is_what_its_units_give():
     from rl_results import retention_from_units
     from rl_retention import _same
 
-    for name in ("rl-commit", "rl-commit-grid", "rl-commit-grid-noise", "rl-commit-grid-risk"):
+    for name in ("rl-commit", "rl-commit-grid", "rl-commit-grid-noise", "rl-commit-grid-risk",
+                 "rl-commit-binned"):  # fmt: skip
         res = os.path.join(ROOT, "experiments", "results", name)
         with open(os.path.join(res, "protocol.json")) as f:
             proto = json.load(f)
@@ -188,7 +189,8 @@ def test_committed_fidelity_loss_is_what_its_units_give():
 
     for name, policy in (("rl-commit-grid", "ppo_commit_grid"),
                          ("rl-commit-grid-noise", "ppo_commit_grid_noise"),
-                         ("rl-commit-grid-risk", "ppo_commit_grid_risk")):  # fmt: skip
+                         ("rl-commit-grid-risk", "ppo_commit_grid_risk"),
+                         ("rl-commit-binned", "ppo_commit_binned")):  # fmt: skip
         res = os.path.join(ROOT, "experiments", "results", name)
         with open(os.path.join(res, "fidelity_loss.json")) as f:
             old = json.load(f)
