@@ -677,7 +677,7 @@ class ProbeThenCommit(gym.Wrapper):
         and evaluation (:class:`BatchPipeline`) scores the env's own return.
     ae_bins_db : sequence of float, optional
         Bin edges of the AE reading [dB] (``obs_mode="features+ae"`` only; 1 to 20
-        edges, finite and increasing; default None: the whole mean observation). Where
+        edges, each in [-200, 200] dB, increasing; default None: the whole mean observation). Where
         given, the decision's observation is the one-hot of the bin the mean AE reading
         falls in (:func:`ae_bin`, ``len(edges) + 1`` bins) and nothing else: the AE
         rule's information (:class:`agents.evaluation.baselines.AEBinnedSetpoint`), with

@@ -7,9 +7,9 @@
 # chosen by cross-validation on those units; not the held-out units); tests/agents/
 # test_commit.py checks they match that file. The agent learns each bin's grid point from
 # its training lives where the rule tabulates it from 100 units. The grid agents'
-# full-fidelity checks put 85-89 % of their loss in unit-runs whose reading moved them to
+# full-fidelity checks put most of their loss in unit-runs whose reading moved them to
 # another grid point, while the rule, whose decision changes only where a reading crosses
-# an edge, kept 98 %: this agent asks whether the learned map keeps the rule's robustness
+# an edge, kept nearly all of its gain (docs/evaluation.md): this agent asks whether the learned map keeps the rule's robustness
 # once it reads what the rule reads. The observation is a one-hot, so it is not
 # normalised. Train with `bigend train --algo ppo_commit_binned`.
 bigend/BearingWear-v1:
