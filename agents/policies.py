@@ -773,13 +773,16 @@ def probe_error_spec(env, ae_bias_db=0.0, ae_noise_db=0.0):
     sd = check_range("ae_noise_db", ae_noise_db, 0.0, 20.0, unit="dB")
     if b == 0.0 and sd == 0.0:
         return None
+    _require_ae_column(env, "ProbeThenCommit(ae_bias_db, ae_noise_db) offsets")
+    return b, sd
+
+
+def _require_ae_column(env, what: str) -> None:
+    """Refuse an ``env`` without the AE column (``obs_mode="features+ae"``) for an option
+    of the probe that reads it; ``what`` names the option and what it does to the column."""
     mode = getattr(env.unwrapped, "obs_mode", None)
     if mode != "features+ae":
-        raise ValueError(
-            "ProbeThenCommit(ae_bias_db, ae_noise_db) offsets the AE column: needs "
-            f'obs_mode="features+ae", got {mode!r}'
-        )
-    return b, sd
+        raise ValueError(f'{what} the AE column: needs obs_mode="features+ae", got {mode!r}')
 
 
 def failure_price_spec(failure_price_kwh=0.0) -> float:
@@ -812,12 +815,7 @@ def ae_bins_spec(env, ae_bins_db=None):
     )  # fmt: skip
     if np.any(np.diff(edges) <= 0):
         raise ValidationError(f"ae_bins_db={list(edges)} must be increasing [dB]")
-    mode = getattr(env.unwrapped, "obs_mode", None)
-    if mode != "features+ae":
-        raise ValueError(
-            f'ProbeThenCommit(ae_bins_db) bins the AE column: needs obs_mode="features+ae", '
-            f"got {mode!r}"
-        )
+    _require_ae_column(env, "ProbeThenCommit(ae_bins_db) bins")
     return edges
 
 
