@@ -34,11 +34,6 @@ WRAPPERS = [
     ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4}),
     ("agents.policies.ResidualSetpointActions", {**BASE, "scale": 1.0}),
 ]
-#: ``ppo_commit_grid``'s: the same probe, then one of the 5 x 5 grid's set-points
-GRID_WRAPPERS = [
-    WRAPPERS[0],
-    ("agents.policies.SetpointGridActions", {"n_speed": 5, "n_load": 5}),
-]
 #: commit actions spanning the box (the residual reaches every corner from the base)
 ACTIONS = np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0], [0.7, -0.3]], dtype=np.float32)
 #: grid commit actions: the corners (1500/50, 3000/110), the best constant (1875/80 is
@@ -51,51 +46,38 @@ def _wrapped(**kw):
     return ResidualSetpointActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 1875.0, 80.0, 1.0)
 
 
-def _wrapped_grid(**kw):
-    env = gym.make(ENV, **{**KW, **kw})
-    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4), 5, 5)
+def _grid_wrappers(**probe):
+    """A grid variant's packaged wrappers: the same probe with the options ``probe`` of
+    :class:`ProbeThenCommit`, then one of the 5 x 5 grid's set-points."""
+    return [
+        ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **probe}),
+        ("agents.policies.SetpointGridActions", {"n_speed": 5, "n_load": 5}),
+    ]
+
+
+def _grid_env(**probe):
+    """The single env those wrappers build: ``make(**env_kwargs)``."""
+
+    def make(**kw):
+        env = gym.make(ENV, **{**KW, **kw})
+        return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **probe), 5, 5)
+
+    return make
 
 
 #: ``ppo_commit_grid_noise``'s training-time AE reading error [dB] (bias, sd)
 NOISE = {"ae_bias_db": -0.22, "ae_noise_db": 1.28}
-NOISE_WRAPPERS = [
-    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **NOISE}),
-    GRID_WRAPPERS[1],
-]
-
-
-def _wrapped_grid_noise(**kw):
-    env = gym.make(ENV, **{**KW, **kw})
-    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE), 5, 5)
-
-
 #: ``ppo_commit_grid_risk``'s training-time price of a failure [kWh], on top of the noise
 PRICE = {"failure_price_kwh": 80000.0}
-RISK_WRAPPERS = [
-    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **NOISE, **PRICE}),
-    GRID_WRAPPERS[1],
-]
-
-
-def _wrapped_grid_risk(**kw):
-    env = gym.make(ENV, **{**KW, **kw})
-    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **NOISE, **PRICE), 5, 5)
-
-
 #: ``ppo_commit_binned``'s AE bin edges [dB]: the AE rule's, tuned on the baseline-tuning
 #: units of the grid agent's results (checked against that file below)
 RULE_FILE = "experiments/results/rl-commit-grid/baselines.json"
 BINS = {"ae_bins_db": [1.5851938724517822, 11.834237051010133, 19.9949010848999,
                        29.290357303619388]}  # fmt: skip
-BINNED_WRAPPERS = [
-    ("agents.policies.ProbeThenCommit", {**BASE, "probe_steps": 4, **BINS}),
-    GRID_WRAPPERS[1],
-]
-
-
-def _wrapped_binned(**kw):
-    env = gym.make(ENV, **{**KW, **kw})
-    return SetpointGridActions(ProbeThenCommit(env, 1875.0, 80.0, 4, **BINS), 5, 5)
+GRID_WRAPPERS, _wrapped_grid = _grid_wrappers(), _grid_env()
+NOISE_WRAPPERS, _wrapped_grid_noise = _grid_wrappers(**NOISE), _grid_env(**NOISE)
+RISK_WRAPPERS, _wrapped_grid_risk = _grid_wrappers(**NOISE, **PRICE), _grid_env(**NOISE, **PRICE)
+BINNED_WRAPPERS, _wrapped_binned = _grid_wrappers(**BINS), _grid_env(**BINS)
 
 
 #: variant -> (its packaged wrappers, the single env they build in training, commit
@@ -394,7 +376,7 @@ def test_binned_observation_is_the_one_hot_of_the_ae_bin(coarse_env):
 
     edges = BINS["ae_bins_db"]
     plain = _wrapped_grid()
-    binned = SetpointGridActions(ProbeThenCommit(gym.make(ENV, **KW), ae_bins_db=edges), 5, 5)
+    binned = _wrapped_binned()
     assert binned.observation_space.shape == (5,)
     seen = set()
     for s in range(COMMIT_SEED_START, COMMIT_SEED_START + 12):
