@@ -894,6 +894,15 @@ def _rlc_gap(ctx, name):
     return 100.0 * (s[name.rsplit(".", 1)[1]]["iqm_energy_kwh"] - bc) / voi
 
 
+def _commit_map_units(ctx, name, full=False):
+    """``(units, seed keys)`` of the ``commit_map.json`` of the folder of key ``name``'s
+    prefix: its held-out units (``full``: those of the full-fidelity probe) and the
+    training seeds' keys of a unit's record."""
+    u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")
+    u = u["full_fidelity"]["units"] if full else u["units"]
+    return u, [k for k in u[0] if k.startswith("seed")]
+
+
 @keys(tuple(f"{k}.commit_changes.{q}" for k in _GRID_RESULTS for q in ("min", "max")), "file")
 def _rlg_changes(ctx, name):
     """Fewest / most held-out units (of the full-fidelity probe's) whose committed grid
@@ -901,9 +910,7 @@ def _rlg_changes(ctx, name):
     seeds (``rlg``: ``experiments/results/rl-commit-grid/commit_map.json``, ``rln``:
     ``rl-commit-grid-noise/``, ``rlr``: ``rl-commit-grid-risk/``, ``rlb``:
     ``rl-commit-binned/``)."""
-    u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")
-    u = u["full_fidelity"]["units"]
-    seeds = [k for k in u[0] if k.startswith("seed")]
+    u, seeds = _commit_map_units(ctx, name, full=True)
     n = [sum(r[k]["surrogate"] != r[k]["full"] for r in u) for k in seeds]
     return float(min(n) if name.endswith(".min") else max(n))
 
@@ -913,8 +920,7 @@ def _rlg_rule_agreement(ctx, name):
     """Share of a grid agent's held-out unit-runs on the surrogate (units x training
     seeds, ``<folder>/commit_map.json``) that it commits to the AE rule's set-point of
     the same unit [%]."""
-    u = ctx.json(f"{_COMMIT_RESULTS[name.split('.', 1)[0]][0]}/commit_map.json")["units"]
-    seeds = [k for k in u[0] if k.startswith("seed")]
+    u, seeds = _commit_map_units(ctx, name)
     same = [r[k] == r["ae_binned"] for r in u for k in seeds]
     return 100.0 * sum(same) / len(same)
 
