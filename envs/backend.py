@@ -72,6 +72,24 @@ class EnvPhysics:
         Mean rise of the wear-coefficient factor at an event (exponential) [-].
     contamination_tau_h : float
         Time constant of the contamination's removal by the oil filter [h].
+    wear_growth : str
+        How the worn bore grows: ``"uniform"`` (the paper's round bore: the
+        mixed-lubrication rate of the equivalent clearance, the default) or ``"run-in"``
+        (the worn profile carried as a running-in factor on that rate, calibrated on the FD
+        film's profile runs, plus three-body abrasion by the oil's particles, the wear-out
+        mechanism that does not conform away). ``docs/physics.md``, "Running-in and
+        abrasion".
+    run_in_depth_um : float
+        Run-in depth scale d_r of ``wear_growth="run-in"``: the mixed-lubrication rate is
+        multiplied by ``exp(-(delta / d_r)^2)`` at a mean wear depth ``delta`` [um].
+    abrasion_um_per_kh : float
+        Three-body abrasion of ``wear_growth="run-in"``: mean wear depth per 1000 h [um/kh]
+        at the reference (h_min = 1 um, 2250 rpm, a 40 HV lining, wear multiplier 1,
+        fresh oil); it scales with the speed, ``(1 um / h_min)^beta``, the oil factor m(t),
+        1 / hardness and the unit's multiplier. 0 switches it off.
+    abrasion_size_exponent : float
+        beta: the slope of the oil's cumulative particle-size distribution, N(>x) ~
+        x^-beta, so that the particles larger than the film scale as h_min^-beta [-].
     terminal_events : tuple
         The events that end an episode (subset of :data:`envs.degradation.EVENTS`).
     failure_penalty_kwh : float
@@ -99,6 +117,10 @@ class EnvPhysics:
     contamination_rate_per_kh: float = 1.0
     contamination_jump_mean: float = 4.0
     contamination_tau_h: float = 50.0
+    wear_growth: str = "uniform"
+    run_in_depth_um: float = 2.0
+    abrasion_um_per_kh: float = 7.0
+    abrasion_size_exponent: float = 2.5
     terminal_events: tuple = (
         "overlay_wear_through",
         "lining_wear_through",
@@ -138,6 +160,10 @@ class EnvPhysics:
         check_range("contamination_rate_per_kh", self.contamination_rate_per_kh, 0.0, 100.0)
         check_range("contamination_jump_mean", self.contamination_jump_mean, 0.0, 100.0)
         check_range("contamination_tau_h", self.contamination_tau_h, 0.01, 1e5, unit="h")
+        check_choice("wear_growth", self.wear_growth, {"uniform", "run-in"})
+        check_range("run_in_depth_um", self.run_in_depth_um, 0.0, 100.0, lo_open=True, unit="um")
+        check_range("abrasion_um_per_kh", self.abrasion_um_per_kh, 0.0, 1e4, unit="um/kh")
+        check_range("abrasion_size_exponent", self.abrasion_size_exponent, 0.0, 6.0)
         if isinstance(self.terminal_events, (str, bytes)):
             raise ValidationError(
                 f"terminal_events={self.terminal_events!r} must be a sequence of event names "

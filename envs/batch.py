@@ -169,21 +169,7 @@ class UnitBatch:
         lt, ax, rax = table.life_table()
         self._lt, self._ax, self._rax = lt, ax, rax
         self._cmax = math.exp(ax[2][-1])
-        ph = physics
-        self.cfg = np.array(
-            [
-                ph.hours_per_step,
-                ph.oil_drain_h,
-                ph.oil_ageing,
-                ph.contamination_rate_per_kh / 1000.0,
-                ph.contamination_jump_mean,
-                ph.contamination_tau_h,
-                self.area,
-                1e9,
-                radius,
-                length,
-            ]
-        )
+        self.cfg = D.make_cfg(physics, radius, length, k_table, h_table_hv)
         self._all = np.arange(n)
         self._ones = np.ones((n, 2))
         self._zeros_u = np.zeros((n, N_UNIFORMS))

@@ -754,6 +754,16 @@ BearingWearEnv.__doc__ += (
 
     ## Version History
 
+    * v2: v1 with ``EnvPhysics(wear_growth="run-in")`` (issue 10 item 6 with item 1): the
+      worn profile is carried as a running-in factor ``exp(-(delta / d_r)^2)`` of the mean
+      wear depth on the mixed-lubrication rate (d_r = 2 um, fitted on the FD film's
+      profile-growth runs), and three-body abrasion by the oil's particles larger than the
+      film, ``a (n / 2250 rpm) (1 um / h_min)^2.5`` times the oil factor, is the wear-out
+      mechanism (a = 7 um/kh, calibrated so that the nominal unit at the mid set-point
+      lives 5,651 h, inside the cited 5,000-6,250 h). Observations, events, RUL and
+      rewards as in v1. ``docs/physics.md``, "The v2 degradation process";
+      ``experiments/results/v2/``. v1 is kept unchanged: every committed dataset,
+      prognostics and RL result was made on it.
     * v1: service-time wear (K = 7e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
       within-step integration, layered shell with wear-through events, the operator's
       service limit and film collapse as separate events, stochastic wear coefficient,

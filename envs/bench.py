@@ -94,16 +94,18 @@ def bench_env(quick: bool = False) -> dict:
         },
     }
     out["first_make_s"] = first_make_seconds(grid)
-    from envs import ENV_ID, ENV_ID_V0
+    from envs import ENV_ID, ENV_ID_V0, ENV_ID_V2
 
     # the nominal unit's life at the moderate duty: the RUL of holding the mid set-point
-    # (2250 rpm / 80 N m) from new, under the expected wear coefficient (v1's reset info)
-    env = gym.make(ENV_ID, surrogate_grid=grid)
-    _, info = env.reset(seed=0, options=NOMINAL_UNIT)
-    out["nominal_life_h"] = float(info["rul_h"])
-    out["nominal_life_failure"] = info["failure_mode_next"]
+    # (2250 rpm / 80 N m) from new, under the expected wear coefficient (v1's and v2's
+    # reset info)
+    for env_id, prefix in ((ENV_ID, ""), (ENV_ID_V2, "v2_")):
+        env = gym.make(env_id, surrogate_grid=grid)
+        _, info = env.reset(seed=0, options=NOMINAL_UNIT)
+        out[f"{prefix}nominal_life_h"] = float(info["rul_h"])
+        out[f"{prefix}nominal_life_failure"] = info["failure_mode_next"]
     out["nominal_unit"] = dict(NOMINAL_UNIT)
-    for env_id, prefix in ((ENV_ID, ""), (ENV_ID_V0, "v0_")):
+    for env_id, prefix in ((ENV_ID, ""), (ENV_ID_V2, "v2_"), (ENV_ID_V0, "v0_")):
         a = np.zeros(2, dtype=np.float32)
         env = gym.make(env_id, fidelity="surrogate", surrogate_grid=grid)
         _steps_per_second(env, a, 200)

@@ -70,6 +70,7 @@ __all__ = [
     "degradation_step_cached",
     "degradation_step_parallel",
     "new_cache",
+    "make_cfg",
 ]
 
 #: Failure events, in the order of their codes (0 = none).
@@ -233,6 +234,69 @@ def _rate_at(a2, lr, u, w):
     return max(math.exp(v) - RATE_EPS, 0.0)
 
 
+#: Entries of the growth parameters ``gp`` of one unit at one set-point (built by
+#: :func:`_step_one` from ``cfg`` and ``U``): the run-in depth scale [m] (0: uniform
+#: growth), the unit's initial clearance [m], the abrasive rate coefficient at this speed
+#: [m^3/s in table units at h_min = h_ref; 0: no abrasion], the particle-size exponent and
+#: log h_ref [log m].
+GP_DR, GP_C0, GP_ABR, GP_BETA, GP_LHREF = range(5)
+#: Run-in sub-intervals: G is split every half depth scale up to this many, so that
+#: Gauss-Legendre sees the factor exp(-(delta / d_r)^2) as smooth on every piece (past
+#: 4 d_r the factor is below 1e-7).
+RUNIN_PIECES = 8
+
+
+@njit(cache=True)
+def _grow_x(eu, lh, r, gp):
+    """The wear law of ``wear_growth="run-in"`` at clearance ``eu`` [m] with log h_min
+    ``lh`` from the table's mixed-lubrication rate ``r`` [m^3/s]:
+    ``r f(delta) + a (h_ref / h_min)^beta``, with the run-in factor
+    ``f = exp(-(delta / d_r)^2)`` of the mean wear depth ``delta = c - c0`` (taken as 0
+    past ``delta = 8 d_r``, where it is below 1e-27) and the three-body abrasion by the
+    oil's particles larger than the film (``docs/physics.md``, "Running-in and
+    abrasion")."""
+    if gp[GP_DR] > 0.0:
+        dl = eu - gp[GP_C0]
+        if dl > 0.0:
+            z = dl / gp[GP_DR]
+            r = r * math.exp(-z * z) if z < 8.0 else 0.0
+    if gp[GP_ABR] > 0.0:
+        r = r + gp[GP_ABR] * math.exp(gp[GP_BETA] * (gp[GP_LHREF] - lh))
+    return r
+
+
+@njit(cache=True)
+def _grow(a2, hm, u, r, gp):
+    """:func:`_grow_x` at log clearance u (h_min from the profile, as
+    :func:`_log_hmin_at`)."""
+    return _grow_x(math.exp(u), _log_hmin_at(a2, hm, u), r, gp)
+
+
+@njit(cache=True)
+def _q_at(a2, lr, u, w, hm, gp):
+    """:func:`_rate_at` with :func:`_grow` [m^3/s in table units]."""
+    r = _rate_at(a2, lr, u, w)
+    if gp[GP_DR] > 0.0 or gp[GP_ABR] > 0.0:
+        r = _grow(a2, hm, u, r, gp)
+    return r
+
+
+@njit(cache=True)
+def _runin_break(u, gp):
+    """The next run-in sub-interval end above log clearance u (``inf`` if none)."""
+    if not gp[GP_DR] > 0.0:
+        return math.inf
+    half = 0.5 * gp[GP_DR]
+    k = math.floor((math.exp(u) - gp[GP_C0]) / half) + 1.0
+    k = max(k, 1.0)
+    while k <= RUNIN_PIECES:
+        b = math.log(gp[GP_C0] + k * half)
+        if b > u:
+            return b
+        k += 1.0
+    return math.inf
+
+
 @njit(cache=True)
 def _log_hmin_at(a2, hm, u):
     """log h_min [log m] at log clearance u from the profile of log h_min (linear in it,
@@ -242,7 +306,7 @@ def _log_hmin_at(a2, hm, u):
 
 
 @njit(cache=True)
-def _g_piece(a2, lr, ua, ub, inv_scale, w):
+def _g_piece(a2, lr, ua, ub, inv_scale, w, hm, gp):
     """integral of c / (rate(c) scale) du over [ua, ub] in log c (GL-8, or GL-3 on
     intervals under 1e-3 in log c) [h per m]. The piece lies in one node interval (the
     callers split at the nodes), so the log rate there is one cubic, the 4-point Lagrange
@@ -258,7 +322,7 @@ def _g_piece(a2, lr, ua, ub, inv_scale, w):
     if n < 4:
         for k in range(gx.shape[0]):
             u = ua + d * gx[k]
-            r = _rate_at(a2, lr, u, w)
+            r = _q_at(a2, lr, u, w, hm, gp)
             if r <= 0.0:
                 return math.inf
             g += gw[k] * math.exp(u) / r
@@ -277,19 +341,27 @@ def _g_piece(a2, lr, ua, ub, inv_scale, w):
     f0123 = (f123 - f012) / (x3 - x0)
     lo = a2[0]
     hi = a2[n - 1]
+    grow = gp[GP_DR] > 0.0 or gp[GP_ABR] > 0.0
+    xa = a2[i]
+    xb = a2[i + 1]
     for k in range(gx.shape[0]):
         u = ua + d * gx[k]
         x = min(max(u, lo), hi)
         v = lr[st] + (x - x0) * (f01 + (x - x1) * (f012 + (x - x2) * f0123))
         r = math.exp(v) - RATE_EPS
+        eu = math.exp(u)
+        if grow:
+            # log h_min as _log_hmin_at: linear in the piece's node interval
+            f = (x - xa) / (xb - xa)
+            r = _grow_x(eu, hm[i] * (1.0 - f) + hm[i + 1] * f, max(r, 0.0), gp)
         if r <= 0.0:
             return math.inf
-        g += gw[k] * math.exp(u) / r
+        g += gw[k] * eu / r
     return g * d * inv_scale / 3600.0
 
 
 @njit(cache=True)
-def _g_between(a2, lr, ua, ub, breaks, scales, area, w):
+def _g_between(a2, lr, ua, ub, breaks, scales, area, w, hm, gp):
     """Life integral G between log clearances ua < ub [h at unit multiplier]: pieces
     split at the table nodes and at the layer breaks (log clearance ``breaks``, with the
     rate scale ``scales[i]`` below ``breaks[i]`` and ``scales[-1]`` above the last)."""
@@ -309,9 +381,12 @@ def _g_between(a2, lr, ua, ub, breaks, scales, area, w):
             li += 1
         if li < breaks.shape[0] and breaks[li] < nxt:
             nxt = breaks[li]
+        rb = _runin_break(u, gp)
+        if rb < nxt:
+            nxt = rb
         if nxt > ub:
             nxt = ub
-        total += area * _g_piece(a2, lr, u, nxt, 1.0 / scales[li], w)
+        total += area * _g_piece(a2, lr, u, nxt, 1.0 / scales[li], w, hm, gp)
         if total == math.inf:
             return total
         u = nxt
@@ -319,7 +394,7 @@ def _g_between(a2, lr, ua, ub, breaks, scales, area, w):
 
 
 @njit(cache=True)
-def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces):
+def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces, hm, gp):
     """gcum[k] = G(u0 -> a2[k]) for the nodes in (u0, uend] (0 below, inf above) [h].
 
     ``pieces[k]`` caches G(a2[k-1] -> a2[k]) between calls with the same profile, layer
@@ -341,28 +416,28 @@ def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces):
             if cached and k > 0 and prev == a2[k - 1]:
                 g = pieces[k]
                 if g != g:  # NaN: not cached yet
-                    g = _g_between(a2, lr, prev, a2[k], breaks, scales, area, w)
+                    g = _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp)
                     pieces[k] = g
                 acc += g
             else:
-                acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w)
+                acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp)
         gcum[k] = acc
         prev = a2[k]
 
 
 @njit(cache=True)
-def _g_to(a2, lr, u0, u, gcum, breaks, scales, area, w):
+def _g_to(a2, lr, u0, u, gcum, breaks, scales, area, w, hm, gp):
     """G(u0 -> u) from the cumulative node values [h]."""
     if u <= u0:
         return 0.0
     i, _ = _locate(a2, u)
     if a2[i] <= u0:
-        return _g_between(a2, lr, u0, u, breaks, scales, area, w)
-    return gcum[i] + _g_between(a2, lr, a2[i], u, breaks, scales, area, w)
+        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp)
+    return gcum[i] + _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp)
 
 
 @njit(cache=True)
-def _g_to_memo(a2, lr, u0, u, gcum, breaks, scales, area, w, memo):
+def _g_to_memo(a2, lr, u0, u, gcum, breaks, scales, area, w, memo, hm, gp):
     """:func:`_g_to`, with the piece from the node below ``u`` to ``u`` kept in ``memo``
     (``memo[0]``: the u it is for, ``memo[1]``: the piece; NaN: none) for the next call
     with the same u and profile (a held set-point's first event); bit-identical."""
@@ -370,17 +445,17 @@ def _g_to_memo(a2, lr, u0, u, gcum, breaks, scales, area, w, memo):
         return 0.0
     i, _ = _locate(a2, u)
     if a2[i] <= u0:
-        return _g_between(a2, lr, u0, u, breaks, scales, area, w)
+        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp)
     if memo[0] == u:
         return gcum[i] + memo[1]
-    g = _g_between(a2, lr, a2[i], u, breaks, scales, area, w)
+    g = _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp)
     memo[0] = u
     memo[1] = g
     return gcum[i] + g
 
 
 @njit(cache=True)
-def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
+def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w, hm, gp):
     """Log clearance u > u0 with G(u0 -> u) = need: the node interval from the
     cumulative values, then safeguarded Newton inside it (dG/du = A e^u / (q(u) 3600)),
     G carried incrementally between iterates."""
@@ -394,7 +469,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
             continue
         gk = gcum[k]
         if gk == math.inf:  # beyond what _g_cum summed: this interval's exact G
-            gk = glo + _g_between(a2, lr, lo, a2[k], breaks, scales, area, w)
+            gk = glo + _g_between(a2, lr, lo, a2[k], breaks, scales, area, w, hm, gp)
         if gk >= need:
             hi = a2[k]
             ghi = gk
@@ -410,7 +485,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
         b = hi
         for _ in range(100):
             mid = 0.5 * (a + b)
-            if glo + _g_between(a2, lr, lo, mid, breaks, scales, area, w) > need:
+            if glo + _g_between(a2, lr, lo, mid, breaks, scales, area, w, hm, gp) > need:
                 b = mid
             else:
                 a = mid
@@ -421,7 +496,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
     b = hi
     frac = (need - glo) / (ghi - glo) if ghi > glo else 0.5
     u = lo + min(max(frac, 0.0), 1.0) * (hi - lo)
-    gu = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w)
+    gu = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w, hm, gp)
     for _ in range(60):
         f = gu - need
         if f > 0.0:
@@ -431,7 +506,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
         li = 0
         while li < breaks.shape[0] and breaks[li] <= u:
             li += 1
-        r = _rate_at(a2, lr, u, w) * scales[li]
+        r = _q_at(a2, lr, u, w, hm, gp) * scales[li]
         fp = area * math.exp(u) / r / 3600.0 if r > 0.0 else 0.0
         # stop at 1e-12 of the step's G (far below the integrator's own error) or 1e-12
         # in log clearance
@@ -443,9 +518,9 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w):
         if b - a < 1e-12:
             return un
         if un > u:
-            gu += _g_between(a2, lr, u, un, breaks, scales, area, w)
+            gu += _g_between(a2, lr, u, un, breaks, scales, area, w, hm, gp)
         else:
-            gu -= _g_between(a2, lr, un, u, breaks, scales, area, w)
+            gu -= _g_between(a2, lr, un, u, breaks, scales, area, w, hm, gp)
         u = un
     return u
 
@@ -665,6 +740,50 @@ S_C, S_HOURS, S_X, S_ES, S_FAIL = 0, 1, 2, 3, 4
 #: Entries of the configuration ``cfg``.
 CFG_DT, CFG_DRAIN, CFG_AGEING, CFG_RATE, CFG_JUMP, CFG_TAU, CFG_AREA, CFG_HORIZON = range(8)
 CFG_R, CFG_L = 8, 9
+#: Growth entries of ``cfg``: run-in depth scale [m] (0: uniform growth), abrasive rate
+#: coefficient per rpm [m^3/s per rpm in table units at h_min = h_ref], particle-size
+#: exponent [-], log h_ref [log m].
+CFG_RUNIN, CFG_ABR, CFG_BETA, CFG_LHREF = 10, 11, 12, 13
+#: Length of ``cfg``.
+CFG_WIDTH = 14
+#: Reference film of the abrasion law [m] and its speed [rpm] (``abrasion_um_per_kh``).
+ABRASION_HREF = 1e-6
+ABRASION_RPM_REF = 2250.0
+#: Hardness the abrasion rate is quoted on [HV] (the default bimetal shell's lining).
+ABRASION_HV_REF = 40.0
+
+
+def make_cfg(physics, radius, length, k_table, h_table_hv, dt=None, horizon_h=1e9):
+    """The configuration vector ``cfg`` of :func:`degradation_step` for ``physics`` (an
+    :class:`envs.backend.EnvPhysics`) and a bearing of ``radius`` x ``length`` [m] on a
+    table computed with the wear coefficient ``k_table`` and hardness ``h_table_hv``;
+    ``dt`` [h] overrides the physics' step."""
+    ph = physics
+    area = 2.0 * math.pi * radius * length
+    cfg = np.zeros(CFG_WIDTH)
+    cfg[:CFG_RUNIN] = (
+        ph.hours_per_step if dt is None else float(dt),
+        ph.oil_drain_h,
+        ph.oil_ageing,
+        ph.contamination_rate_per_kh / 1000.0,
+        ph.contamination_jump_mean,
+        ph.contamination_tau_h,
+        area,
+        horizon_h,
+        radius,
+        length,
+    )
+    if ph.wear_growth == "run-in":
+        cfg[CFG_RUNIN] = ph.run_in_depth_um * 1e-6
+        # abrasion_um_per_kh of mean depth at the reference (h_ref, rpm_ref, 40 HV, a
+        # multiplier of 1, fresh oil) as a volume rate in table units: the kernel's layer
+        # scale (K_v1 / K_table) (H_table / H_layer) mult accel brings it back
+        per_s = ph.abrasion_um_per_kh * 1e-6 / 1000.0 / 3600.0 * area
+        cfg[CFG_ABR] = (per_s * (ABRASION_HV_REF / h_table_hv)
+                        * (k_table / ph.wear_coefficient) / ABRASION_RPM_REF)  # fmt: skip
+        cfg[CFG_BETA] = ph.abrasion_size_exponent
+        cfg[CFG_LHREF] = math.log(ABRASION_HREF)
+    return cfg
 #: Columns of ``out``.
 O_C, O_HOURS, O_X, O_DT, O_FAIL, O_RUL, O_NEXT, O_RATE, O_FACTOR, O_ES, O_SCAR, O_LAYER = range(12)
 
@@ -716,9 +835,10 @@ def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, u
     uniforms : ndarray (M, 7)
         Uniform draws of the step: the Poisson count (at most 3 events a step), three
         times, three jumps.
-    cfg : ndarray (10,)
+    cfg : ndarray (CFG_WIDTH,)
         Step [h], oil drain interval [h], oil ageing [-], contamination events per hour,
-        mean jump [-], decay time [h], A = 2 pi R L [m^2], RUL horizon [h], R, L [m].
+        mean jump [-], decay time [h], A = 2 pi R L [m^2], RUL horizon [h], R, L [m],
+        then the growth entries ``CFG_RUNIN`` ... (:func:`make_cfg` builds it).
     terminal : ndarray (4,) of bool
         Which events end the episode.
     out : ndarray (M, 12)
@@ -810,6 +930,12 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     xinf = rate_per_h * jump_mean * tau
     n = idx[m]
     u_row = U[n]
+    gp = np.empty(5)
+    gp[GP_DR] = cfg[CFG_RUNIN]
+    gp[GP_C0] = u_row[U_C0]
+    gp[GP_ABR] = cfg[CFG_ABR] * speed[m]
+    gp[GP_BETA] = cfg[CFG_BETA]
+    gp[GP_LHREF] = cfg[CFG_LHREF]
     nb = int(u_row[U_NB])
     br = u_row[U_BREAK : U_BREAK + nb]
     sc = u_row[U_SCALE : U_SCALE + nb + 1]
@@ -852,13 +978,13 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     u_now = math.log(c_now)
     u_first, mode = _first_event(a2, hm, u_now, umax, cev, hcrit, terminal)
     # G only as far as it is needed: the nodes up to the first event
-    _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum, pieces)
+    _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum, pieces, hm, gp)
     if mode < 0:
         g_first = math.inf
     elif memo.shape[0] > 0:
-        g_first = _g_to_memo(a2, lr, u_now, u_first, gcum, br, sc, area, w, memo)
+        g_first = _g_to_memo(a2, lr, u_now, u_first, gcum, br, sc, area, w, memo, hm, gp)
     else:
-        g_first = _g_to(a2, lr, u_now, u_first, gcum, br, sc, area, w)
+        g_first = _g_to(a2, lr, u_now, u_first, gcum, br, sc, area, w, hm, gp)
     nev = 0
     if stochastic and dt > 0.0:
         mean_n = rate_per_h * dt
@@ -884,7 +1010,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     if failed:
         u_new = u_first
     elif mtot > 0.0:
-        u_new = _invert_g(a2, lr, u_now, mtot, umax, gcum, br, sc, area, w)
+        u_new = _invert_g(a2, lr, u_now, mtot, umax, gcum, br, sc, area, w, hm, gp)
     else:
         u_new = u_now
     c_new = math.exp(u_new)
@@ -897,7 +1023,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     li = 0
     while li < nb and br[li] <= u_new:
         li += 1
-    out[m, O_RATE] = _rate_at(a2, lr, u_new, w) * sc[li] * 3600.0
+    out[m, O_RATE] = _q_at(a2, lr, u_new, w, hm, gp) * sc[li] * 3600.0
     age = h_new - math.floor(h_new / drain) * drain
     out[m, O_FACTOR] = (1.0 + ageing * age / drain) * (1.0 + xe)
     c0 = u_row[U_C0]

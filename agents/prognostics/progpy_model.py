@@ -252,7 +252,6 @@ class BearingWearModel(PrognosticsModel):
     def _kernel(self, c, c0, mult, xc, hours, speed, load, dt):
         n = c.shape[0]
         a0, a1, a2, a3 = self._ax
-        ph = self.physics
         U = self._unit_constants(c0, mult)
         U[:, D.U_CFIRST] = math.inf  # the health index is computed here, not by the kernel
         lo, hi = self._clim
@@ -261,13 +260,7 @@ class BearingWearModel(PrognosticsModel):
         S[:, D.S_HOURS] = hours
         S[:, D.S_X] = xc
         S[:, D.S_ES] = 1.0
-        cfg = np.array(
-            [
-                float(dt), ph.oil_drain_h, ph.oil_ageing, ph.contamination_rate_per_kh / 1000.0,
-                ph.contamination_jump_mean, ph.contamination_tau_h, self.area, 1e9, self.R,
-                self.L,
-            ]
-        )  # fmt: skip
+        cfg = D.make_cfg(self.physics, self.R, self.L, self.k_table, self.h_table, dt=dt)
         out = np.empty((n, 12))
         D.degradation_step(
             self._lt, a0, a1, a2, a3, self._rax, np.arange(n),

@@ -13,6 +13,8 @@ from envs.degradation import EVENTS, scar_depth, scar_profile, scar_volume
 
 COARSE = {"surrogate_grid": "coarse"}
 R, L = 0.024, 0.020
+#: v1's uniform growth and v2's run-in with abrasion: issue 10's checks hold for both.
+GROWTHS = pytest.mark.parametrize("growth", ["uniform", "run-in"])
 
 
 def test_scar_volume_limits():
@@ -71,13 +73,14 @@ def _held_life(env, seed, action, options):
 SETPOINTS = ([1.0, 1.0], [0.5, 0.5], [0.0, 0.0], [1.0, -0.5], [-0.5, 1.0])
 
 
+@GROWTHS
 @pytest.mark.parametrize("action", SETPOINTS)
-def test_rul_equals_realised_failure_time(action):
+def test_rul_equals_realised_failure_time(action, growth):
     """With the stochastic process off, the hours to failure predicted at the first step
     of a hold equal the realised ones within 2 % (issue 10; both integrate the same wear
     law, so the difference is the integrators': Gauss-Legendre G against the step walk),
     and the hold ends in the predicted failure mode. 10 units per set-point."""
-    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0})
+    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0, "wear_growth": growth})
     n = 0
     for seed in range(10):
         pred, real, fail, mode, _ = _held_life(env, seed, action, {"stochastic": False})
@@ -89,13 +92,14 @@ def test_rul_equals_realised_failure_time(action):
     assert n >= 5
 
 
-def test_step_halving_and_no_overshoot():
+@GROWTHS
+def test_step_halving_and_no_overshoot(growth):
     """Halving the step changes a held failure time by < 1 % (the integration is exact
     within a step); clearance never decreases; event_state is monotone and exactly 0 at
     failure; the failing step ends on the event's clearance, never beyond it."""
     lives = []
     for hps in (50.0, 25.0):
-        env = BearingWearEnv(**COARSE, physics={"hours_per_step": hps})
+        env = BearingWearEnv(**COARSE, physics={"hours_per_step": hps, "wear_growth": growth})
         _, real, fail, _, infos = _held_life(env, 4, [0.5, 0.5], {"stochastic": False})
         lives.append(real)
         c = np.array([i["clearance_um"] for i in infos])
@@ -111,7 +115,8 @@ def test_step_halving_and_no_overshoot():
     assert lives[1] == pytest.approx(lives[0], rel=0.01)
 
 
-def test_stochastic_copies_bracket_the_prediction():
+@GROWTHS
+def test_stochastic_copies_bracket_the_prediction(growth):
     """200 copies of one unit (same unit options, different seeds of the process) fail at
     different times, and the RUL predicted at the first step under the expected wear
     coefficient lies between their 10th and 90th percentiles (issue 10)."""
@@ -122,7 +127,7 @@ def test_stochastic_copies_bracket_the_prediction():
         "wear_multiplier": 1.0,
         "structure_seed": 7,
     }
-    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0})
+    env = BearingWearEnv(**COARSE, physics={"hours_per_step": 50.0, "wear_growth": growth})
     preds, reals = [], []
     for seed in range(200):
         pred, real, _, _, _ = _held_life(env, seed, [0.5, 0.5], opts)
@@ -176,7 +181,8 @@ def test_a_hold_without_asperity_contact_does_not_wear():
     assert info["rul_h"] == math.inf and info["failure_mode_next"] is None
 
 
-def test_cached_and_parallel_kernels_equal_the_plain_kernel():
+@GROWTHS
+def test_cached_and_parallel_kernels_equal_the_plain_kernel(growth):
     """The per-unit profile cache (degradation_step_cached: the life profile and the
     node-interval life integrals kept while a unit's set-point is held) and the prange
     kernel (degradation_step_parallel) do the plain kernel's arithmetic on the same
@@ -188,7 +194,7 @@ def test_cached_and_parallel_kernels_equal_the_plain_kernel():
     from envs.vector import BearingWearVectorEnv
 
     n = 12
-    v = BearingWearVectorEnv(n, surrogate_grid="coarse")
+    v = BearingWearVectorEnv(n, surrogate_grid="coarse", physics={"wear_growth": growth})
     v.reset(seed=5)
     b = v._batch
     a0, a1, a2, a3 = b._ax
