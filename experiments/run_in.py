@@ -122,6 +122,23 @@ def held_life(physics, speed, load, grid="default"):
     return info["rul_h"] + info["operating_hours"], info["failure_mode_next"] or info["failure"]
 
 
+def depth_after(physics, speed, load, hours, grid="default"):
+    """Mean wear depth [um] of the nominal unit held at (speed, load) for ``hours`` from
+    new (in equal steps of at most 1000 h)."""
+    from envs.bearing_wear import BearingWearEnv
+    from envs.bench import NOMINAL_UNIT
+
+    n = max(1, math.ceil(hours / 1000.0))
+    env = BearingWearEnv(surrogate_grid=grid, physics={**physics, "hours_per_step": hours / n})
+    _, info = env.reset(seed=0, options={**NOMINAL_UNIT, "stochastic": False})
+    a = _action(speed, load)
+    for _ in range(n):
+        _, _, term, _, info = env.step(a)
+        if term:
+            break
+    return info["clearance_um"] - NOMINAL_UNIT["clearance_um"]
+
+
 def nominal_life(physics, grid="default"):
     """The nominal unit's life at the moderate duty: ``info["rul_h"]`` at reset
     (``nominal_life_h`` of the benchmark)."""
@@ -152,6 +169,24 @@ def run(source, grid="default"):
     fits = fit_depth_scales(source)
     d_r_fit = math.exp(np.mean([math.log(r["d_r_um"]) for r in fits]))
     ph = EnvPhysics()
+    # the run-in alone (no abrasion, m = 1 as in the FD runs) against the FD profile runs
+    # at their last hours: the mean depth each reached
+    fd = json.loads(Path(source).read_text())["worn_film"]["trajectories"]
+    steady = {"wear_growth": "run-in", "abrasion_um_per_kh": 0.0, "oil_ageing": 0.0,
+              "contamination_rate_per_kh": 0.0}  # fmt: skip
+    horizon = []
+    for t in fd:
+        last = t["profile"][-1]
+        horizon.append(
+            {
+                "speed_rpm": t["speed_rpm"],
+                "load_nm": t["load_nm"],
+                "hours": last["hours"],
+                "fd_mean_depth_um": last["mean_depth_um"],
+                "env_mean_depth_um": depth_after(steady, t["speed_rpm"], t["load_nm"],
+                                                 last["hours"], grid),  # fmt: skip
+            }
+        )
     target = 0.5 * (DESIGN_LIFE_H[0] + DESIGN_LIFE_H[1])
     runin = {"wear_growth": "run-in", "run_in_depth_um": ph.run_in_depth_um,
              "abrasion_size_exponent": ph.abrasion_size_exponent}  # fmt: skip
@@ -196,6 +231,7 @@ def run(source, grid="default"):
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
         "depth_scale_fits": fits,
         "depth_scale_geomean_um": d_r_fit,
+        "run_in_horizon": horizon,
         "run_in_depth_um": ph.run_in_depth_um,
         "design_life_h": list(DESIGN_LIFE_H),
         "target_life_h": target,
@@ -284,6 +320,17 @@ def markdown(r):
         "",
         f"Geometric mean {r['depth_scale_geomean_um']:.2f} um; the default "
         f"`run_in_depth_um` is {r['run_in_depth_um']:g} um.",
+        "",
+        "The run-in alone (no abrasion, no oil factor, as in the FD runs) on the env's table "
+        "rate, held to each FD run's last hours, against the FD run's mean depth then:",
+        "",
+        "| set-point | hours | FD profile run [um] | env, run-in alone [um] |",
+        "|---|---|---|---|",
+    ]
+    for x in r["run_in_horizon"]:
+        lines.append(f"| {x['speed_rpm']:.0f}/{x['load_nm']:.0f} | {x['hours']:,.0f} | "
+                     f"{x['fd_mean_depth_um']:.2f} | {x['env_mean_depth_um']:.2f} |")  # fmt: skip
+    lines += [
         "",
         "## Abrasion calibrated on the design life",
         "",
