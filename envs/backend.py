@@ -86,7 +86,7 @@ class EnvPhysics:
         Three-body abrasion of ``wear_growth="run-in"``: mean wear depth per 1000 h [um/kh]
         at the reference (h_min = 1 um, 2250 rpm, a 40 HV lining, wear multiplier 1,
         fresh oil); it scales with the speed, ``(1 um / h_min)^beta``, the oil factor m(t),
-        1 / hardness and the unit's multiplier. 0 switches it off.
+        1 / hardness, the unit's multiplier and ``wear_acceleration``. 0 switches it off.
     abrasion_size_exponent : float
         beta: the slope of the oil's cumulative particle-size distribution, N(>x) ~
         x^-beta, so that the particles larger than the film scale as h_min^-beta [-].

@@ -173,7 +173,7 @@ class UnitBatch:
         self._all = np.arange(n)
         self._ones = np.ones((n, 2))
         self._zeros_u = np.zeros((n, N_UNIFORMS))
-        self._out = np.empty((n, 12))
+        self._out = np.empty((n, D.OUT_WIDTH))
         # each unit's life profile at its last set-point (D.degradation_step_cached)
         self._cache = D.new_cache(n, ax[2].shape[0])
 
@@ -218,8 +218,8 @@ class UnitBatch:
     # ------------------------------------------------------------------ units
     def ae_reading(self, sensor, i, rate_m3_h, layer, rng) -> float:
         """Unit ``i``'s acoustic-emission reading [dB] (:class:`envs.sensors.AESensor`)
-        for the kernel's wear rate ``rate_m3_h`` (``O_RATE``) in layer ``layer``
-        (``O_LAYER``), with one normal from ``rng``."""
+        for the kernel's mixed-lubrication wear rate ``rate_m3_h`` (``O_RATE_MIX``) in
+        layer ``layer`` (``O_LAYER``), with one normal from ``rng``."""
         scale = float(self.U[i, D.U_SCALE + int(layer)])
         return sensor.read(float(rate_m3_h), scale, self.table_surface, rng)
 
@@ -253,7 +253,7 @@ class UnitBatch:
         return D.degradation_step_cached
 
     def advance(self, idx, speed, load, uniforms=None, anchors=None, dt=None, commit=True):
-        """Advance the units ``idx`` by one step at (speed, load); returns ``out`` (M, 12)
+        """Advance the units ``idx`` by one step at (speed, load); returns ``out`` (M, ``envs.degradation.OUT_WIDTH``)
         (columns ``envs.degradation.O_*``).
 
         ``dt`` overrides the step length [h] (0: evaluate the RUL without stepping);
@@ -265,7 +265,7 @@ class UnitBatch:
         if dt is not None:
             cfg = cfg.copy()
             cfg[D.CFG_DT] = dt
-        out = self._out[:m] if m == self.n else np.empty((m, 12))
+        out = self._out[:m] if m == self.n else np.empty((m, D.OUT_WIDTH))
         a0, a1, a2, a3 = self._ax
         kernel = self._kernel(m)
         kernel(
@@ -282,7 +282,7 @@ class UnitBatch:
         """:meth:`advance` of every unit by one committed step of the surrogate (no
         anchors, the configured step), for callers that hold ``speed``, ``load`` (N,)
         float64 and ``uniforms`` (N, :data:`N_UNIFORMS`) as C-contiguous arrays already;
-        returns ``out`` (N, 12), overwritten by the next call."""
+        returns ``out`` (N, ``OUT_WIDTH``), overwritten by the next call."""
         a0, a1, a2, a3 = self._ax
         kernel = self._kernel(self.n)
         kernel(

@@ -35,6 +35,7 @@ from .degradation import (
     O_LAYER,
     O_NEXT,
     O_RATE,
+    O_RATE_MIX,
     O_RUL,
     O_SCAR,
     O_X,
@@ -335,7 +336,9 @@ class BearingWearEnv(gym.Env):
     def _ae_level(self, o):
         """The AE channel's reading [dB] for the kernel's output row ``o``
         (:mod:`envs.sensors`), its noise drawn from ``np_random`` now."""
-        return self._batch.ae_reading(self.ae_sensor, 0, o[O_RATE], o[O_LAYER], self.np_random)
+        return self._batch.ae_reading(
+            self.ae_sensor, 0, o[O_RATE_MIX], o[O_LAYER], self.np_random
+        )
 
     def _features_ae(self, features):
         """The ``features+ae`` observation: the clipped features, then the AE reading."""
@@ -761,8 +764,12 @@ BearingWearEnv.__doc__ += (
       film, ``a (n / 2250 rpm) (1 um / h_min)^2.5`` times the oil factor, is the wear-out
       mechanism (a = 7 um/kh, calibrated so that the nominal unit at the mid set-point
       lives 5,651 h, inside the cited 5,000-6,250 h). Observations, events, RUL and
-      rewards as in v1. ``docs/physics.md``, "The v2 degradation process";
-      ``experiments/results/v2/``. v1 is kept unchanged: every committed dataset,
+      rewards as in v1. Over 100 drawn units (``experiments/decision_problem.py --env-id
+      bigend/BearingWear-v2``) a uniform random policy's episodes last 154.5 steps at the
+      median (quartiles 99.5-243), the harsh hold 57.5 (36.5-89.5), and the gentle hold
+      reaches the 1000-step limit in 74 % of units; the per-unit best constant gains
+      15.5 % energy over the best population constant (1875 rpm / 95 N m).
+      ``docs/physics.md``, "The v2 degradation process"; ``experiments/results/v2/``. v1 is kept unchanged: every committed dataset,
       prognostics and RL result was made on it.
     * v1: service-time wear (K = 7e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
       within-step integration, layered shell with wear-through events, the operator's

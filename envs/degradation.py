@@ -247,6 +247,17 @@ RUNIN_PIECES = 8
 
 
 @njit(cache=True)
+def _runin_factor(eu, gp):
+    """The run-in factor ``exp(-(delta / d_r)^2)`` at clearance ``eu`` [m] (1 before any
+    wear, 0 past ``delta = 8 d_r``)."""
+    dl = eu - gp[GP_C0]
+    if dl <= 0.0:
+        return 1.0
+    z = dl / gp[GP_DR]
+    return math.exp(-z * z) if z < 8.0 else 0.0
+
+
+@njit(cache=True)
 def _grow_x(eu, lh, r, gp):
     """The wear law of ``wear_growth="run-in"`` at clearance ``eu`` [m] with log h_min
     ``lh`` from the table's mixed-lubrication rate ``r`` [m^3/s]:
@@ -256,10 +267,7 @@ def _grow_x(eu, lh, r, gp):
     oil's particles larger than the film (``docs/physics.md``, "Running-in and
     abrasion")."""
     if gp[GP_DR] > 0.0:
-        dl = eu - gp[GP_C0]
-        if dl > 0.0:
-            z = dl / gp[GP_DR]
-            r = r * math.exp(-z * z) if z < 8.0 else 0.0
+        r = r * _runin_factor(eu, gp)
     if gp[GP_ABR] > 0.0:
         r = r + gp[GP_ABR] * math.exp(gp[GP_BETA] * (gp[GP_LHREF] - lh))
     return r
@@ -786,6 +794,11 @@ def make_cfg(physics, radius, length, k_table, h_table_hv, dt=None, horizon_h=1e
     return cfg
 #: Columns of ``out``.
 O_C, O_HOURS, O_X, O_DT, O_FAIL, O_RUL, O_NEXT, O_RATE, O_FACTOR, O_ES, O_SCAR, O_LAYER = range(12)
+#: The mixed-lubrication (asperity) part of ``O_RATE`` (after the run-in, without the
+#: abrasion; equal to ``O_RATE`` under uniform growth), read by the AE channel.
+O_RATE_MIX = 12
+#: Width of ``out``.
+OUT_WIDTH = 13
 
 
 #: Rows of the per-unit profile cache ``cache[n]`` of :func:`degradation_step_cached`:
@@ -841,12 +854,13 @@ def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, u
         then the growth entries ``CFG_RUNIN`` ... (:func:`make_cfg` builds it).
     terminal : ndarray (4,) of bool
         Which events end the episode.
-    out : ndarray (M, 12)
+    out : ndarray (M, OUT_WIDTH)
         Receives per unit: new clearance [m], service hours, contamination level, hours
         elapsed (dt, or the crossing time), failure code (0 or 1 + event index), RUL [h]
         after the step (0 at failure, inf if never), code of the event the hold ends in,
         the unit's wear rate at the new clearance without m(t) [m^3/h], m(t) now, health
-        index, scar depth [m], index of the layer at the scar's bottom (len = steel).
+        index, scar depth [m], index of the layer at the scar's bottom (len = steel), the
+        mixed-lubrication part of the rate (``O_RATE_MIX``).
     """
     _step_units(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, uniforms, cfg,
                 terminal, commit, out, np.empty((0, 4, 7)))  # fmt: skip
@@ -1024,6 +1038,13 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     while li < nb and br[li] <= u_new:
         li += 1
     out[m, O_RATE] = _q_at(a2, lr, u_new, w, hm, gp) * sc[li] * 3600.0
+    if gp[GP_DR] > 0.0 or gp[GP_ABR] > 0.0:
+        r_mix = _rate_at(a2, lr, u_new, w)
+        if gp[GP_DR] > 0.0:
+            r_mix = r_mix * _runin_factor(c_new, gp)
+        out[m, O_RATE_MIX] = r_mix * sc[li] * 3600.0
+    else:
+        out[m, O_RATE_MIX] = out[m, O_RATE]
     age = h_new - math.floor(h_new / drain) * drain
     out[m, O_FACTOR] = (1.0 + ageing * age / drain) * (1.0 + xe)
     c0 = u_row[U_C0]

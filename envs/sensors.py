@@ -17,7 +17,10 @@ where ``W_asp U`` (asperity load times sliding speed, cycle mean) follows from A
 law ``Vdot = K W_asp U / H`` at the table's wear coefficient and hardness, and ``mu_b`` is
 the boundary friction coefficient. The kernel's wear rate carries the unit's multiplier,
 the layer's hardness, the accelerated-test knob and the oil's ageing and contamination
-factor; none of those changes the contact, so they are divided out. The channel reads
+factor; none of those changes the contact, so they are divided out. Under
+``wear_growth="run-in"`` (v2) the rate read is the mixed-lubrication part after the run-in
+factor (the conformed scar carries more of the load on its film, so less on the asperities);
+the three-body abrasion by the oil's particles is not in it. The channel reads
 
     L = 10 log10(1 + P_asp / P_ref) + sigma_dB * z,    z ~ N(0, 1)                 [dB]
 
@@ -75,8 +78,9 @@ class AESensor:
         check_range("boundary_friction", self.boundary_friction, 0.0, 1.0, lo_open=True)
 
     def friction_power_w(self, rate_m3_h, scale, hardness_pa, k_table) -> float:
-        """Asperity friction power [W] behind the degradation kernel's wear rate
-        ``rate_m3_h`` [m^3/h] (``O_RATE``: before the oil's wear factor) in a layer of
+        """Asperity friction power [W] behind the degradation kernel's mixed-lubrication
+        wear rate ``rate_m3_h`` [m^3/h] (``O_RATE_MIX``: before the oil's wear factor; under
+        ``wear_growth="run-in"`` after the run-in and without the abrasion) in a layer of
         rate scale ``scale`` (the unit's ``U[U_SCALE + layer]``), for a table computed at
         hardness ``hardness_pa`` [Pa] and wear coefficient ``k_table`` [-]."""
         if not scale > 0.0 or not rate_m3_h > 0.0:

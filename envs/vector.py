@@ -76,6 +76,7 @@ from .degradation import (
     O_LAYER,
     O_NEXT,
     O_RATE,
+    O_RATE_MIX,
     O_RUL,
     O_SCAR,
     O_X,
@@ -383,7 +384,7 @@ class BearingWearVectorEnv(VectorEnv):
             nf = len(FEATURE_NAMES)
             lo, hi = self.single_observation_space.low, self.single_observation_space.high
             feats = np.clip(q["features"], lo[:nf], hi[:nf]).astype(np.float32)
-            return self._with_ae(feats, idx, out[:, O_RATE], out[:, O_LAYER])
+            return self._with_ae(feats, idx, out[:, O_RATE_MIX], out[:, O_LAYER])
         b = self._batch
         c0 = b.U[idx, U_C0]
         v = np.stack(
@@ -605,7 +606,7 @@ class BearingWearVectorEnv(VectorEnv):
             "stochastic": b.U[:, U_STOCH] > 0.5,
         }
         if self.obs_mode == "features+ae":
-            obs = self._with_ae(obs, self._idx, b._out[:, O_RATE], codes[K_LAYER])
+            obs = self._with_ae(obs, self._idx, b._out[:, O_RATE_MIX], codes[K_LAYER])
         elif self.obs_mode == "state":
             obs = self._state_obs(info_a)
         return obs, info_a[R_REWARD], flags[F_TERM], flags[F_TRUNC], info

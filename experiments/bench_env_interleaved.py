@@ -7,11 +7,15 @@ the minimum over its inner repeats. The cases are those of :func:`envs.bench.ben
 (held mid set-point, the ``default`` table unless ``--grid``): the single surrogate env,
 the 64-env vector env serial (``parallel=False``), with ``parallel=True`` and with its
 default, and the full fidelity. The host's
-load (``/proc/loadavg``) is printed with each round.
+load (``/proc/loadavg``) is printed with each round. The env id is v1's unless the
+children's ``BIGEND_BENCH_ENV_ID`` names another (``--env`` / ``--new-env``).
 
 Usage::
 
     python experiments/bench_env_interleaved.py --old /work/main --new . --repeats 3
+    # v2 against v1 in one checkout
+    python experiments/bench_env_interleaved.py --old . --new . \
+        --new-env BIGEND_BENCH_ENV_ID=bigend/BearingWear-v2
 """
 
 from __future__ import annotations
@@ -24,12 +28,13 @@ import sys
 import tempfile
 
 _CHILD = r"""
-import json, sys, time
+import json, os, sys, time
 import numpy as np, gymnasium as gym, envs
 case, grid, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+env_id = os.environ.get("BIGEND_BENCH_ENV_ID", envs.ENV_ID)
 acts = None
 if case == "single" or case == "full":
-    env = gym.make(envs.ENV_ID, surrogate_grid=grid,
+    env = gym.make(env_id, surrogate_grid=grid,
                    fidelity="full" if case == "full" else "surrogate")
     a = np.zeros(2, dtype=np.float32)
     def run(k):
@@ -41,7 +46,7 @@ if case == "single" or case == "full":
     per = 1
 else:
     kw = {} if case == "vector64_default" else {"parallel": case == "vector64_parallel"}
-    vec = gym.make_vec(envs.ENV_ID, num_envs=64, vectorization_mode="vector_entry_point",
+    vec = gym.make_vec(env_id, num_envs=64, vectorization_mode="vector_entry_point",
                        surrogate_grid=grid, **kw)
     a = np.zeros((64, 2), dtype=np.float32)
     def run(k):

@@ -261,7 +261,7 @@ class BearingWearModel(PrognosticsModel):
         S[:, D.S_X] = xc
         S[:, D.S_ES] = 1.0
         cfg = D.make_cfg(self.physics, self.R, self.L, self.k_table, self.h_table, dt=dt)
-        out = np.empty((n, 12))
+        out = np.empty((n, D.OUT_WIDTH))
         D.degradation_step(
             self._lt, a0, a1, a2, a3, self._rax, np.arange(n),
             np.ascontiguousarray(speed, dtype=np.float64),

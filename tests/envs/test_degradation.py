@@ -220,7 +220,7 @@ def test_cached_and_parallel_kernels_equal_the_plain_kernel(growth):
             (D.degradation_step_cached, b.S, (b._cache,)),
             (D.degradation_step_parallel, S_par, (cache_par,)),
         ):
-            out = np.empty((n, 12))
+            out = np.empty((n, D.OUT_WIDTH))
             kernel(b._lt, a0, a1, a2, a3, b._rax, idx, speed, load, b.U, S, ones, u, b.cfg,
                    b.terminal, True, out, *extra)  # fmt: skip
             outs.append(out)

@@ -232,3 +232,28 @@ def test_v2_nominal_life_is_the_cited_design_life():
     ph = EnvPhysics()
     assert ph.abrasion_um_per_kh == float(f"{r['abrasion_calibrated_um_per_kh']:.2g}")
     assert ph.run_in_depth_um == round(r["depth_scale_geomean_um"], 1)
+
+
+def test_the_ae_channel_reads_the_asperity_part_not_the_abrasion():
+    """The AE channel sees asperity contact (envs.sensors): under v2 it reads the
+    mixed-lubrication part of the rate after the run-in, never the particles' abrasion. A
+    new unit has no run-in yet (f = 1), so at reset v2's reading equals v1's for the same
+    seed (the same unit and draws; tolerance 0), although v2's total rate is larger by the
+    abrasion; once run in (past 8 d_r the factor is 0) the asperity part is 0 and the
+    reading is the sensor's background, 10 log10(1 + 0) = 0 dB, plus its noise."""
+    from envs.degradation import O_RATE, O_RATE_MIX
+
+    obs = {}
+    for ph in ({}, RUN_IN):
+        env = BearingWearEnv(**COARSE, obs_mode="features+ae", physics=ph)
+        o, _ = env.reset(seed=4, options={"stochastic": False})
+        obs[ph.get("wear_growth", "uniform")] = o[-1]
+    assert obs["run-in"] == obs["uniform"]
+    env = BearingWearEnv(**COARSE, obs_mode="features+ae",
+                         physics={**RUN_IN, "run_in_depth_um": 0.001})  # fmt: skip
+    env.reset(seed=4, options={"stochastic": False})
+    o, _, _, _, _ = env.step(np.zeros(2, dtype=np.float32))
+    assert abs(o[-1]) < 5 * env.ae_sensor.noise_db  # background: 5 sigma of its noise
+    b = env._batch  # the kernel's rates now, without stepping (dt = 0)
+    out = b.advance(None, np.array([2250.0]), np.array([80.0]), dt=0.0, commit=False)[0]
+    assert out[O_RATE_MIX] == 0.0 < out[O_RATE]
