@@ -253,8 +253,8 @@ class UnitBatch:
         return D.degradation_step_cached
 
     def advance(self, idx, speed, load, uniforms=None, anchors=None, dt=None, commit=True):
-        """Advance the units ``idx`` by one step at (speed, load); returns ``out`` (M, ``envs.degradation.OUT_WIDTH``)
-        (columns ``envs.degradation.O_*``).
+        """Advance the units ``idx`` by one step at (speed, load); returns ``out``
+        (M, ``envs.degradation.OUT_WIDTH``; columns ``envs.degradation.O_*``).
 
         ``dt`` overrides the step length [h] (0: evaluate the RUL without stepping);
         ``commit=False`` leaves the state as it was; ``anchors`` (M, 2): full fidelity's

@@ -769,8 +769,9 @@ BearingWearEnv.__doc__ += (
       median (quartiles 99.5-243), the harsh hold 57.5 (36.5-89.5), and the gentle hold
       reaches the 1000-step limit in 74 % of units; the per-unit best constant gains
       15.5 % energy over the best population constant (1875 rpm / 95 N m).
-      ``docs/physics.md``, "The v2 degradation process"; ``experiments/results/v2/``. v1 is kept unchanged: every committed dataset,
-      prognostics and RL result was made on it.
+      ``docs/physics.md``, "The v2 degradation process"; ``experiments/results/v2/``.
+      v1 is kept unchanged: every committed dataset, prognostics and RL result was made
+      on it.
     * v1: service-time wear (K = 7e-5 on a 40 HV AlSn20Cu lining, 25 h steps), exact
       within-step integration, layered shell with wear-through events, the operator's
       service limit and film collapse as separate events, stochastic wear coefficient,

@@ -240,10 +240,12 @@ def _rate_at(a2, lr, u, w):
 #: [m^3/s in table units at h_min = h_ref; 0: no abrasion], the particle-size exponent and
 #: log h_ref [log m].
 GP_DR, GP_C0, GP_ABR, GP_BETA, GP_LHREF = range(5)
-#: Run-in sub-intervals: G is split every half depth scale up to this many, so that
-#: Gauss-Legendre sees the factor exp(-(delta / d_r)^2) as smooth on every piece (past
-#: 4 d_r the factor is below 1e-7).
-RUNIN_PIECES = 8
+#: Run-in sub-intervals: G is split every quarter depth scale up to 8 d_r (past which the
+#: factor is taken as 0), so that Gauss-Legendre sees the factor exp(-(delta / d_r)^2) and
+#: the steep fall of the mixed-lubrication rate below the abrasion as smooth on every piece
+#: (with half-scale pieces to 4 d_r the life integral was off by up to 2e-9; with these it
+#: matches adaptive quadrature to 1e-15).
+RUNIN_PIECES = 32
 
 
 @njit(cache=True)
@@ -294,7 +296,7 @@ def _runin_break(u, gp):
     """The next run-in sub-interval end above log clearance u (``inf`` if none)."""
     if not gp[GP_DR] > 0.0:
         return math.inf
-    half = 0.5 * gp[GP_DR]
+    half = 0.25 * gp[GP_DR]
     k = math.floor((math.exp(u) - gp[GP_C0]) / half) + 1.0
     k = max(k, 1.0)
     while k <= RUNIN_PIECES:

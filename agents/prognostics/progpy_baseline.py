@@ -264,15 +264,16 @@ def progpy_predict(
 
 def physics_of_dataset(meta: dict):
     """(table, physics) of a dataset's env (its ``meta.json``): the surrogate table of
-    the env id and kwargs the data were generated with (a v1 env)."""
+    the env id and kwargs the data were generated with (a v1 or v2 env: the model runs
+    the env's own degradation law)."""
     import gymnasium as gym
 
-    import envs  # noqa: F401
+    import envs
 
-    if meta.get("env_id") != "bigend/BearingWear-v1":
+    if meta.get("env_id") not in (envs.ENV_ID, envs.ENV_ID_V2):
         raise ValueError(
-            f"the ProgPy baseline models bigend/BearingWear-v1; the dataset's env_id is "
-            f"{meta.get('env_id')!r}"
+            f"the ProgPy baseline models {envs.ENV_ID} and {envs.ENV_ID_V2}; the dataset's "
+            f"env_id is {meta.get('env_id')!r}"
         )
     kw = {k: v for k, v in dict(meta.get("env_kwargs", {})).items() if k != "max_episode_steps"}
     kw["fidelity"] = "surrogate"

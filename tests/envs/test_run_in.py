@@ -47,7 +47,8 @@ def test_run_in_life_is_the_quadrature_of_the_documented_law(depth_um):
     and the run-in's scale) on the table's own interpolants (``ResponseTable.query``: the
     rate at K = 7e-3, 186 HV and h_min), with the abrasion written from the option's
     definition rather than from the kernel's constants. The kernel's Gauss-Legendre life
-    integral uses the same interpolants, so the two agree to quadrature error: 1e-6.
+    integral uses the same interpolants, so the two agree to quadrature error: quad's
+    1e-10, hence a tolerance of 1e-9.
     ``c_end``: lining wear-through of the 250 um AlSn20Cu lining, past the conformal scar's
     d = 2 c0, i.e. a mean depth of 250 - 100 um."""
     from scipy.integrate import quad
@@ -72,12 +73,12 @@ def test_run_in_life_is_the_quadrature_of_the_documented_law(depth_um):
 
     c_end = c0 + 150e-6
     nodes = [c for c in (170e-6,) if c0 < c < c_end]
-    runin = [c0 + k * depth_um * 1e-6 for k in (1, 2, 4, 8)]
+    runin = [c0 + k * depth_um * 1e-6 / 4 for k in range(1, 33)]
     pts = sorted(nodes + [c for c in runin if c < c_end])
     want, err = quad(lambda c: area / rate(c) / 3600.0, c0, c_end, points=pts, epsrel=1e-10,
                      limit=500)  # fmt: skip
     assert err < 1e-8 * want
-    assert life == pytest.approx(want, rel=1e-6)
+    assert life == pytest.approx(want, rel=1e-9)
 
 
 def test_mixed_lubrication_wear_alone_conforms_away():

@@ -42,21 +42,33 @@ def _held(env, action, stochastic=False, seed=0, unit=NOMINAL_UNIT):
     return a, speed, load
 
 
+@pytest.fixture(scope="module", params=["bigend/BearingWear-v1", "bigend/BearingWear-v2"])
+def v1_or_v2_env(agents_cache_dir, request):
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    env = gym.make(request.param, surrogate_grid="coarse")
+    yield env
+    env.close()
+
+
 @pytest.mark.parametrize("action", ACTIONS)
-def test_simulate_to_threshold_fails_at_the_env_rul(v1_env, action):
+def test_simulate_to_threshold_fails_at_the_env_rul(v1_or_v2_env, action):
     """The env's ``rul_h`` after the first step is the hours to the hold's first event
     (envs.degradation, step 5); the model's next_state is the same exact integration, so
     ProgPy's simulation to threshold must end there. Tolerance: the issue's 2 % with
     ``event_dt`` (which steps to the event); with the env's own fixed 25 h step ProgPy
     detects the event at the end of the step containing it, so within one step (25 h),
     while the ``hours`` state holds the exact crossing time (envs.degradation's no-overshoot
-    rule, to 1e-9 relative: the root finders' tolerances are 1e-13)."""
+    rule, to 1e-9 relative: the root finders' tolerances are 1e-13). On v1 and on v2 (the
+    run-in and abrasion: the model takes the env's physics)."""
     from agents.prognostics.progpy_model import BearingWearModel, event_dt
 
-    a, speed, load = _held(v1_env, action)
-    _, _, _, _, info = v1_env.step(a)
+    a, speed, load = _held(v1_or_v2_env, action)
+    _, _, _, _, info = v1_or_v2_env.step(a)
     t_fail_env = info["operating_hours"] + info["rul_h"]
-    m = BearingWearModel.from_env(v1_env)
+    m = BearingWearModel.from_env(v1_or_v2_env)
     u = m.InputContainer({"speed_rpm": speed, "load_nm": load})
     x = m.initialize(u)
     t0 = info["operating_hours"]
@@ -72,7 +84,7 @@ def test_simulate_to_threshold_fails_at_the_env_rul(v1_env, action):
     # and the env, run to its failure, ends at the same time in the same mode
     term = False
     while not term:
-        _, _, term, _, info = v1_env.step(a)
+        _, _, term, _, info = v1_or_v2_env.step(a)
     assert info["operating_hours"] == pytest.approx(t_fail_env, rel=1e-9)
     assert met[info["failure"]]
 
