@@ -77,8 +77,8 @@ class EnvPhysics:
         mixed-lubrication rate of the equivalent clearance, the default) or ``"run-in"``
         (the worn profile carried as a running-in factor on that rate, calibrated on the FD
         film's profile runs, plus three-body abrasion by the oil's particles, the wear-out
-        mechanism that does not conform away). ``docs/physics.md``, "Running-in and
-        abrasion".
+        mechanism that does not conform away; the default of ``bigend/BearingWear-v2``).
+        ``docs/physics.md``, "The v2 degradation process".
     run_in_depth_um : float
         Run-in depth scale d_r of ``wear_growth="run-in"``: the mixed-lubrication rate is
         multiplied by ``exp(-(delta / d_r)^2)`` at a mean wear depth ``delta`` [um].

@@ -35,6 +35,13 @@ What one step does, for one unit held at a set-point (speed, load) for ``dt`` ho
    reset at oil changes). It is the RUL under the expected wear coefficient, not the
    expectation of the RUL (they differ by Jensen's inequality).
 
+**Growth** (``EnvPhysics.wear_growth``): under ``"uniform"`` (v1) ``q(c)`` is the table's
+rate as above. Under ``"run-in"`` (v2) it is ``s [r(c) exp(-((c - c0) / d_r)^2) + abr(c)]``:
+the worn profile carried as a running-in factor of the mean wear depth on the
+mixed-lubrication rate, plus three-body abrasion ``abr = a n (h_ref / h_min(c))^beta`` (in
+table units, ``make_cfg``), both functions of c at a held set-point, so that steps 3 and 5
+hold unchanged (``docs/physics.md``, "The v2 degradation process").
+
 Everything is compiled and batched over units (one kernel for the single and the vector
 env, so that both give bit-identical numbers).
 
@@ -266,8 +273,8 @@ def _grow_x(eu, lh, r, gp):
     ``r f(delta) + a (h_ref / h_min)^beta``, with the run-in factor
     ``f = exp(-(delta / d_r)^2)`` of the mean wear depth ``delta = c - c0`` (taken as 0
     past ``delta = 8 d_r``, where it is below 1e-27) and the three-body abrasion by the
-    oil's particles larger than the film (``docs/physics.md``, "Running-in and
-    abrasion")."""
+    oil's particles larger than the film (``docs/physics.md``, "The v2 degradation
+    process")."""
     if gp[GP_DR] > 0.0:
         r = r * _runin_factor(eu, gp)
     if gp[GP_ABR] > 0.0:
@@ -296,11 +303,11 @@ def _runin_break(u, gp):
     """The next run-in sub-interval end above log clearance u (``inf`` if none)."""
     if not gp[GP_DR] > 0.0:
         return math.inf
-    half = 0.25 * gp[GP_DR]
-    k = math.floor((math.exp(u) - gp[GP_C0]) / half) + 1.0
+    piece = 0.25 * gp[GP_DR]
+    k = math.floor((math.exp(u) - gp[GP_C0]) / piece) + 1.0
     k = max(k, 1.0)
     while k <= RUNIN_PIECES:
-        b = math.log(gp[GP_C0] + k * half)
+        b = math.log(gp[GP_C0] + k * piece)
         if b > u:
             return b
         k += 1.0

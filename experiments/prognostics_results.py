@@ -1,4 +1,5 @@
-"""Issue 14's results: RUL prognostics on v1 run-to-failure data, surrogate and full fidelity.
+"""Issue 14's results: RUL prognostics on v1 (or, ``--env-id``, v2) run-to-failure data,
+surrogate and full fidelity.
 
 The one documented command (about 30 minutes on a shared 2-core machine)::
 
@@ -388,6 +389,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-progpy", action="store_true", help="skip the ProgPy baseline")
     ap.add_argument(
+        "--env-id", default="bigend/BearingWear-v1",
+        help="the env of the data: bigend/BearingWear-v1 (default) or -v2 (the run-in)",
+    )  # fmt: skip
+    ap.add_argument(
         "--train-seeds", type=int, default=5,
         help="training seeds of the learned regressors for the seed study (1: none)",
     )  # fmt: skip
@@ -413,7 +418,8 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         s = generate_dataset(
             d, units=n_units[fid], seed=a.seed + (fid == "full"), policy="held",
-            env_kwargs=env_kwargs, fidelity=fid, workers=a.workers, progress=True,
+            env_id=a.env_id, env_kwargs=env_kwargs, fidelity=fid, workers=a.workers,
+            progress=True,
         )  # fmt: skip
         if not s["complete"]:
             raise SystemExit(f"dataset {fid} in {d} is incomplete: rerun to resume")
@@ -512,9 +518,9 @@ def main(argv=None) -> int:
         "",
         f"Surrogate table: the **{a.grid}** grid (the shipped table).",
         "",
-        "Data: v1 (`bigend/BearingWear-v1`), policy `held` (one set-point per unit, speed "
+        f"Data: `{a.env_id}`, policy `held` (one set-point per unit, speed "
         f"uniform in {list(a.speed_range_rpm)} rpm, load over the env's 50-110 N m), episodes "
-        "to failure or the v1 limit of "
+        "to failure or the time limit of "
         f"{a.max_steps or 1000} steps. Surrogate: {json.dumps(meta['surrogate'])}. "
         f"Full fidelity: {json.dumps(meta.get('full'))}. The methods train on the surrogate "
         "training units and are tuned on its validation units; they are scored on the "

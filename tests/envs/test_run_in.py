@@ -1,7 +1,7 @@
 """``wear_growth="run-in"`` (``bigend/BearingWear-v2``): the worn profile's running-in on
 the mixed-lubrication rate and the three-body abrasion (issue 10 items 1 and 6 together).
 
-The law (``docs/physics.md``, "Running-in and abrasion"), at a held set-point:
+The law (``docs/physics.md``, "The v2 degradation process"), at a held set-point:
 ``dV/dt = m(t) [s r(c) exp(-((c - c0) / d_r)^2) + A a (n / 2250 rpm) (1 um / h_min(c))^beta
 (40 HV / H)]``, with ``r`` the table's mixed-lubrication rate, ``s`` the v1 scale to the
 lining's K and hardness, ``a`` = ``abrasion_um_per_kh`` and ``m`` the oil factor."""
