@@ -591,3 +591,28 @@ def test_request_code_digest_covers_envs_and_agents(monkeypatch, tmp_path):
     assert real(tmp_path) == d0
     (tmp_path / "a.py").write_text("x = 2\n")
     assert real(tmp_path) != d0
+
+
+def test_v2_datasets_carry_the_run_in(client, tmp_path):
+    """``--env-id bigend/BearingWear-v2`` makes datasets of the run-in process: the
+    request records the id, the env it rebuilds (what the ProgPy baseline models,
+    :func:`agents.prognostics.progpy_baseline.physics_of_dataset`) runs
+    ``wear_growth="run-in"``, its units end in v1's events, and the wear columns count up
+    (wear only removes material)."""
+    from agents.prognostics.progpy_baseline import physics_of_dataset
+
+    out = tmp_path / "v2"
+    s = generate_dataset(
+        out, units=3, seed=SEED, env_id="bigend/BearingWear-v2",
+        env_kwargs={"surrogate_grid": "coarse", "max_episode_steps": 400}, client=client,
+        progress=False,
+    )  # fmt: skip
+    assert s["complete"] and s["new"] == 3
+    d = load_dataset(out)
+    assert d.meta["env_id"] == "bigend/BearingWear-v2"
+    _, physics = physics_of_dataset(d.meta)
+    assert physics.wear_growth == "run-in"
+    for _, g in d.frame.groupby("unit"):
+        assert np.all(np.diff(g["clearance_um"].to_numpy()) >= 0)
+        last = g["failure"].iloc[-1]
+        assert last in V1_FAILURES or (last == "" and bool(g["censored"].iloc[0]))
