@@ -110,14 +110,22 @@ def _action(speed, load):
     return np.array([2 * (speed - s0) / (s1 - s0) - 1, 2 * (load - l0) / (l1 - l0) - 1], np.float32)
 
 
-def held_life(physics, speed, load, grid="default"):
-    """(Hours to the first failure event of the nominal unit held at (speed, load) from
-    new under the expected oil factor, that event)."""
+def _nominal(physics, grid, stochastic=None):
+    """A new nominal unit (``envs.bench.NOMINAL_UNIT``) in an env of ``physics``: (env,
+    reset info)."""
     from envs.bearing_wear import BearingWearEnv
     from envs.bench import NOMINAL_UNIT
 
     env = BearingWearEnv(surrogate_grid=grid, physics=physics)
-    env.reset(seed=0, options={**NOMINAL_UNIT, "stochastic": False})
+    opts = dict(NOMINAL_UNIT) if stochastic is None else {**NOMINAL_UNIT, "stochastic": stochastic}
+    _, info = env.reset(seed=0, options=opts)
+    return env, info
+
+
+def held_life(physics, speed, load, grid="default"):
+    """(Hours to the first failure event of the nominal unit held at (speed, load) from
+    new under the expected oil factor, that event)."""
+    env, _ = _nominal(physics, grid, stochastic=False)
     _, _, term, _, info = env.step(_action(speed, load))
     return info["rul_h"] + info["operating_hours"], info["failure_mode_next"] or info["failure"]
 
@@ -125,12 +133,10 @@ def held_life(physics, speed, load, grid="default"):
 def depth_after(physics, speed, load, hours, grid="default"):
     """Mean wear depth [um] of the nominal unit held at (speed, load) for ``hours`` from
     new (in equal steps of at most 1000 h)."""
-    from envs.bearing_wear import BearingWearEnv
     from envs.bench import NOMINAL_UNIT
 
     n = max(1, math.ceil(hours / 1000.0))
-    env = BearingWearEnv(surrogate_grid=grid, physics={**physics, "hours_per_step": hours / n})
-    _, info = env.reset(seed=0, options={**NOMINAL_UNIT, "stochastic": False})
+    env, info = _nominal({**physics, "hours_per_step": hours / n}, grid, stochastic=False)
     a = _action(speed, load)
     for _ in range(n):
         _, _, term, _, info = env.step(a)
@@ -142,11 +148,7 @@ def depth_after(physics, speed, load, hours, grid="default"):
 def nominal_life(physics, grid="default"):
     """The nominal unit's life at the moderate duty: ``info["rul_h"]`` at reset
     (``nominal_life_h`` of the benchmark)."""
-    from envs.bearing_wear import BearingWearEnv
-    from envs.bench import NOMINAL_UNIT
-
-    env = BearingWearEnv(surrogate_grid=grid, physics=physics)
-    _, info = env.reset(seed=0, options=NOMINAL_UNIT)
+    _, info = _nominal(physics, grid)
     return float(info["rul_h"]), info["failure_mode_next"]
 
 
