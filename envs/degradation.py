@@ -247,12 +247,12 @@ def _rate_at(a2, lr, u, w):
 #: [m^3/s in table units at h_min = h_ref; 0: no abrasion], the particle-size exponent and
 #: log h_ref [log m].
 GP_DR, GP_C0, GP_ABR, GP_BETA, GP_LHREF = range(5)
-#: Run-in sub-intervals: G is split every quarter depth scale up to 8 d_r (past which the
+#: Run-in sub-intervals: G is split every half depth scale up to 8 d_r (past which the
 #: factor is taken as 0), so that Gauss-Legendre sees the factor exp(-(delta / d_r)^2) and
-#: the steep fall of the mixed-lubrication rate below the abrasion as smooth on every piece
-#: (with half-scale pieces to 4 d_r the life integral was off by up to 2e-9; with these it
-#: matches adaptive quadrature to 1e-15).
-RUNIN_PIECES = 32
+#: the steep fall of the mixed-lubrication rate below the abrasion as smooth on every piece:
+#: the life integral then matches adaptive quadrature to 1e-15 (with the same pieces only
+#: to 4 d_r it was off by up to 2e-9; quarter pieces gain nothing and cost a third more).
+RUNIN_PIECES = 16
 
 
 @njit(cache=True)
@@ -303,7 +303,7 @@ def _runin_break(u, gp):
     """The next run-in sub-interval end above log clearance u (``inf`` if none)."""
     if not gp[GP_DR] > 0.0:
         return math.inf
-    piece = 0.25 * gp[GP_DR]
+    piece = 0.5 * gp[GP_DR]
     k = math.floor((math.exp(u) - gp[GP_C0]) / piece) + 1.0
     k = max(k, 1.0)
     while k <= RUNIN_PIECES:
@@ -953,12 +953,8 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     xinf = rate_per_h * jump_mean * tau
     n = idx[m]
     u_row = U[n]
-    gp = np.empty(5)
-    gp[GP_DR] = cfg[CFG_RUNIN]
-    gp[GP_C0] = u_row[U_C0]
-    gp[GP_ABR] = cfg[CFG_ABR] * speed[m]
-    gp[GP_BETA] = cfg[CFG_BETA]
-    gp[GP_LHREF] = cfg[CFG_LHREF]
+    # the growth parameters, in the order of the GP_* indices (a tuple: no allocation)
+    gp = (cfg[CFG_RUNIN], u_row[U_C0], cfg[CFG_ABR] * speed[m], cfg[CFG_BETA], cfg[CFG_LHREF])
     nb = int(u_row[U_NB])
     br = u_row[U_BREAK : U_BREAK + nb]
     sc = u_row[U_SCALE : U_SCALE + nb + 1]
