@@ -258,3 +258,21 @@ def test_the_ae_channel_reads_the_asperity_part_not_the_abrasion():
     b = env._batch  # the kernel's rates now, without stepping (dt = 0)
     out = b.advance(None, np.array([2250.0]), np.array([80.0]), dt=0.0, commit=False)[0]
     assert out[O_RATE_MIX] == 0.0 < out[O_RATE]
+
+
+def test_the_calibration_script_reproduces_its_committed_fits(tmp_path):
+    """``experiments/run_in.py``: the run-in depth scales it fits on the committed FD
+    profile runs are the ones committed in ``run_in.json`` (the same least squares on the
+    same file: tolerance 0), each fit's model hours track the FD run's (rms error of log
+    hours below 0.5, a factor of 1.65: the FD runs' running-in is jagged from increment to
+    increment), and the figure is written."""
+    from experiments import run_in as R
+
+    fd = Path(__file__).resolve().parents[2] / "experiments" / "results" / "v1"
+    fits = R.fit_depth_scales(fd / "worn_profile.json")
+    committed = json.loads((RESULTS / "run_in.json").read_text())
+    for got, want in zip(fits, committed["depth_scale_fits"], strict=True):
+        assert got["d_r_um"] == want["d_r_um"]
+        assert got["rms_log_hours"] < 0.5
+    R.figure(committed, tmp_path / "run_in.png")
+    assert (tmp_path / "run_in.png").stat().st_size > 10_000
