@@ -253,6 +253,8 @@ GP_DR, GP_C0, GP_ABR, GP_BETA, GP_LHREF = range(5)
 #: the life integral then matches adaptive quadrature to 1e-15 (with the same pieces only
 #: to 4 d_r it was off by up to 2e-9; quarter pieces gain nothing and cost a third more).
 RUNIN_PIECES = 16
+#: Slots of the run-in piece cache (two per sub-interval, indices 2 .. 2 RUNIN_PIECES + 1).
+RUNIN_SLOTS = 2 * RUNIN_PIECES + 2
 
 
 @njit(cache=True)
@@ -300,18 +302,19 @@ def _q_at(a2, lr, u, w, hm, gp):
 
 @njit(cache=True)
 def _runin_break(u, gp):
-    """The next run-in sub-interval end above log clearance u (``inf`` if none)."""
+    """The next run-in sub-interval end above log clearance u and its index k (1 ..
+    RUNIN_PIECES; ``(inf, 0)`` if none)."""
     if not gp[GP_DR] > 0.0:
-        return math.inf
+        return math.inf, 0
     piece = 0.5 * gp[GP_DR]
     k = math.floor((math.exp(u) - gp[GP_C0]) / piece) + 1.0
     k = max(k, 1.0)
     while k <= RUNIN_PIECES:
         b = math.log(gp[GP_C0] + k * piece)
         if b > u:
-            return b
+            return b, int(k)
         k += 1.0
-    return math.inf
+    return math.inf, 0
 
 
 @njit(cache=True)
@@ -378,14 +381,23 @@ def _g_piece(a2, lr, ua, ub, inv_scale, w, hm, gp):
 
 
 @njit(cache=True)
-def _g_between(a2, lr, ua, ub, breaks, scales, area, w, hm, gp):
+def _g_between(a2, lr, ua, ub, breaks, scales, area, w, hm, gp, rc):
     """Life integral G between log clearances ua < ub [h at unit multiplier]: pieces
-    split at the table nodes and at the layer breaks (log clearance ``breaks``, with the
-    rate scale ``scales[i]`` below ``breaks[i]`` and ``scales[-1]`` above the last)."""
+    split at the table nodes, at the layer breaks (log clearance ``breaks``, with the
+    rate scale ``scales[i]`` below ``breaks[i]`` and ``scales[-1]`` above the last) and
+    at the run-in's sub-interval ends.
+
+    ``rc`` (length ``3 * RUNIN_SLOTS``, or empty for none) caches the run-in pieces after
+    the first (whose ends are fixed points: run-in ends, nodes, layer breaks), two slots per
+    run-in sub-interval of (start, end, G): the same call of :func:`_g_piece` on the same
+    numbers, added in the same order, so the sum is bit-identical to computing each piece
+    afresh. The caller clears it when the profile changes."""
     if ub <= ua:
         return 0.0
     total = 0.0
     u = ua
+    first = True
+    use_rc = rc.shape[0] > 0
     while u < ub:
         # next node above u
         i, f = _locate(a2, u)
@@ -398,12 +410,27 @@ def _g_between(a2, lr, ua, ub, breaks, scales, area, w, hm, gp):
             li += 1
         if li < breaks.shape[0] and breaks[li] < nxt:
             nxt = breaks[li]
-        rb = _runin_break(u, gp)
+        rb, kb = _runin_break(u, gp)
+        slot = 2 * kb + 1
         if rb < nxt:
             nxt = rb
+            slot = 2 * kb
         if nxt > ub:
             nxt = ub
-        total += area * _g_piece(a2, lr, u, nxt, 1.0 / scales[li], w, hm, gp)
+            slot = 2 * kb + 1
+        j = 3 * slot
+        g = math.nan
+        keep = use_rc and not first and kb > 0
+        if keep and rc[j] == u and rc[j + 1] == nxt:
+            g = rc[j + 2]
+        if g != g:  # not cached
+            g = _g_piece(a2, lr, u, nxt, 1.0 / scales[li], w, hm, gp)
+            if keep:
+                rc[j] = u
+                rc[j + 1] = nxt
+                rc[j + 2] = g
+        first = False
+        total += area * g
         if total == math.inf:
             return total
         u = nxt
@@ -411,13 +438,15 @@ def _g_between(a2, lr, ua, ub, breaks, scales, area, w, hm, gp):
 
 
 @njit(cache=True)
-def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces, hm, gp):
+def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces, hm, gp, rc):
     """gcum[k] = G(u0 -> a2[k]) for the nodes in (u0, uend] (0 below, inf above) [h].
 
     ``pieces[k]`` caches G(a2[k-1] -> a2[k]) between calls with the same profile, layer
     breaks and scales (NaN: not computed yet; filled here): the same call of
     :func:`_g_between` with the same arguments, so the sums are bit-identical to
-    computing every piece afresh. Pass an empty array for no cache."""
+    computing every piece afresh. Pass an empty array for no cache; ``rc`` is
+    :func:`_g_between`'s run-in piece cache (the first partial piece from ``u0`` reuses
+    the run-in pieces above it from step to step)."""
     n2 = a2.shape[0]
     cached = pieces.shape[0] == n2
     acc = 0.0
@@ -433,11 +462,11 @@ def _g_cum(a2, lr, u0, uend, breaks, scales, area, w, gcum, pieces, hm, gp):
             if cached and k > 0 and prev == a2[k - 1]:
                 g = pieces[k]
                 if g != g:  # NaN: not cached yet
-                    g = _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp)
+                    g = _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp, rc)
                     pieces[k] = g
                 acc += g
             else:
-                acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp)
+                acc += _g_between(a2, lr, prev, a2[k], breaks, scales, area, w, hm, gp, rc)
         gcum[k] = acc
         prev = a2[k]
 
@@ -449,8 +478,8 @@ def _g_to(a2, lr, u0, u, gcum, breaks, scales, area, w, hm, gp):
         return 0.0
     i, _ = _locate(a2, u)
     if a2[i] <= u0:
-        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp)
-    return gcum[i] + _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp)
+        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp, hm[:0])
+    return gcum[i] + _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp, hm[:0])
 
 
 @njit(cache=True)
@@ -462,10 +491,10 @@ def _g_to_memo(a2, lr, u0, u, gcum, breaks, scales, area, w, memo, hm, gp):
         return 0.0
     i, _ = _locate(a2, u)
     if a2[i] <= u0:
-        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp)
+        return _g_between(a2, lr, u0, u, breaks, scales, area, w, hm, gp, hm[:0])
     if memo[0] == u:
         return gcum[i] + memo[1]
-    g = _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp)
+    g = _g_between(a2, lr, a2[i], u, breaks, scales, area, w, hm, gp, hm[:0])
     memo[0] = u
     memo[1] = g
     return gcum[i] + g
@@ -486,7 +515,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w, hm, gp):
             continue
         gk = gcum[k]
         if gk == math.inf:  # beyond what _g_cum summed: this interval's exact G
-            gk = glo + _g_between(a2, lr, lo, a2[k], breaks, scales, area, w, hm, gp)
+            gk = glo + _g_between(a2, lr, lo, a2[k], breaks, scales, area, w, hm, gp, hm[:0])
         if gk >= need:
             hi = a2[k]
             ghi = gk
@@ -502,7 +531,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w, hm, gp):
         b = hi
         for _ in range(100):
             mid = 0.5 * (a + b)
-            if glo + _g_between(a2, lr, lo, mid, breaks, scales, area, w, hm, gp) > need:
+            if glo + _g_between(a2, lr, lo, mid, breaks, scales, area, w, hm, gp, hm[:0]) > need:
                 b = mid
             else:
                 a = mid
@@ -513,7 +542,7 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w, hm, gp):
     b = hi
     frac = (need - glo) / (ghi - glo) if ghi > glo else 0.5
     u = lo + min(max(frac, 0.0), 1.0) * (hi - lo)
-    gu = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w, hm, gp)
+    gu = glo + _g_between(a2, lr, lo, u, breaks, scales, area, w, hm, gp, hm[:0])
     for _ in range(60):
         f = gu - need
         if f > 0.0:
@@ -535,9 +564,9 @@ def _invert_g(a2, lr, u0, need, umax, gcum, breaks, scales, area, w, hm, gp):
         if b - a < 1e-12:
             return un
         if un > u:
-            gu += _g_between(a2, lr, u, un, breaks, scales, area, w, hm, gp)
+            gu += _g_between(a2, lr, u, un, breaks, scales, area, w, hm, gp, hm[:0])
         else:
-            gu -= _g_between(a2, lr, un, u, breaks, scales, area, w, hm, gp)
+            gu -= _g_between(a2, lr, un, u, breaks, scales, area, w, hm, gp, hm[:0])
         u = un
     return u
 
@@ -815,14 +844,18 @@ OUT_WIDTH = 13
 #: integrals, and the key (speed, load, viscosity, log roughness, valid flag), then the
 #: first event's last node-to-event piece (its log clearance and G).
 C_LR, C_HM, C_PIECES, C_KEY = range(4)
+#: Row of the run-in piece cache (:func:`_g_between`'s ``rc``: ``3 * RUNIN_SLOTS``
+#: entries of start, end and G).
+C_RUNIN = 4
 
 
 def new_cache(n, n_nodes):
     """An empty (all invalid) profile cache for ``n`` units on a table of ``n_nodes``
     clearance nodes (:func:`degradation_step_cached`)."""
-    cache = np.zeros((n, 4, max(int(n_nodes), 7)))
+    cache = np.zeros((n, 5, max(int(n_nodes), 7, 3 * RUNIN_SLOTS)))
     cache[:, C_PIECES] = np.nan
     cache[:, C_KEY, 5:7] = np.nan
+    cache[:, C_RUNIN] = np.nan
     return cache
 
 
@@ -872,7 +905,7 @@ def degradation_step(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, u
         mixed-lubrication part of the rate (``O_RATE_MIX``).
     """
     _step_units(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, uniforms, cfg,
-                terminal, commit, out, np.empty((0, 4, 7)))  # fmt: skip
+                terminal, commit, out, np.empty((0, 5, 7)))  # fmt: skip
 
 
 @njit(cache=True)
@@ -880,12 +913,13 @@ def degradation_step_cached(lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anc
                             cfg, terminal, commit, out, cache):  # fmt: skip
     """:func:`degradation_step` with a per-unit cache of the life profile.
 
-    ``cache`` (N, 4, >= n2), from :func:`new_cache`, keeps for each unit the profile of
+    ``cache`` (N, 5, >= n2), from :func:`new_cache`, keeps for each unit the profile of
     its last set-point (:func:`life_profile`'s log rates and h_min, rows ``C_LR`` and
     ``C_HM``), the life integrals G between consecutive clearance nodes (``C_PIECES``,
     filled as they are first needed) and the key they hold for (``C_KEY``: speed, load,
     viscosity, log roughness, and 1 where valid; then the G from the node below the first
-    event to it, and that event's log clearance). The profile depends on nothing else
+    event to it, and that event's log clearance), and under the run-in the G of the run-in
+    pieces (``C_RUNIN``, :func:`_g_between`). The profile depends on nothing else
     (the oil's age and contamination act through m(t), outside it), and the pieces only on
     the profile and the unit's layer breaks and scales, so a unit held at a set-point
     reuses them: the same arithmetic on the same numbers, bit-identical to
@@ -966,6 +1000,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
         lr = cache[n, C_LR, :n2]
         hm = cache[n, C_HM, :n2]
         pieces = cache[n, C_PIECES, :n2]
+        rc = cache[n, C_RUNIN, : 3 * RUNIN_SLOTS]
         key = cache[n, C_KEY]
         memo = key[5:7]
         if not (key[4] == 1.0 and key[0] == speed[m] and key[1] == load[m]
@@ -974,6 +1009,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
                          u_row[U_LOGSIG], lr, hm, la0)  # fmt: skip
             pieces[:] = np.nan
             memo[:] = np.nan
+            rc[:] = np.nan
             key[0] = speed[m]
             key[1] = load[m]
             key[2] = u_row[U_MU]
@@ -984,6 +1020,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
         hm = hm_own
         pieces = no_pieces
         memo = no_pieces
+        rc = no_pieces
         life_profile(lt, a0, a1, a2, a3, rax, speed[m], load[m], u_row[U_MU],
                      u_row[U_LOGSIG], lr, hm, la0)  # fmt: skip
         if anchored:
@@ -997,7 +1034,7 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     u_now = math.log(c_now)
     u_first, mode = _first_event(a2, hm, u_now, umax, cev, hcrit, terminal)
     # G only as far as it is needed: the nodes up to the first event
-    _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum, pieces, hm, gp)
+    _g_cum(a2, lr, u_now, min(u_first, umax), br, sc, area, w, gcum, pieces, hm, gp, rc)
     if mode < 0:
         g_first = math.inf
     elif memo.shape[0] > 0:

@@ -199,12 +199,19 @@ def test_v2_random_steps_are_finite_seeded_and_match_the_vector_env():
                 break
         runs.append(np.array(traj))
     np.testing.assert_array_equal(runs[0], runs[1])
+    # the vector env's fused kernel against the single env: observations, rewards and
+    # the RUL bit for bit (the RUL is the life integral's most sensitive output)
+    e = BearingWearEnv(**COARSE, physics=RUN_IN)
+    e.reset(seed=9)
     v = BearingWearVectorEnv(2, physics=RUN_IN, **COARSE)
     vo, _ = v.reset(seed=9)
     np.testing.assert_array_equal(vo[0], runs[0][0])
     for k, a in enumerate(acts[: len(runs[0]) - 1]):
-        vo, _, vt, _, _ = v.step(np.stack([a, a]))
+        vo, vr, vt, _, vi = v.step(np.stack([a, a]))
+        o, r, t, _, info = e.step(a)
         np.testing.assert_array_equal(vo[0], runs[0][k + 1])
+        assert vr[0] == r and vi["rul_h"][0] == info["rul_h"]
+        assert vi["clearance_um"][0] == info["clearance_um"]
     v.close()
 
 
