@@ -280,8 +280,15 @@ def _grow_x(eu, lh, r, gp):
     if gp[GP_DR] > 0.0:
         r = r * _runin_factor(eu, gp)
     if gp[GP_ABR] > 0.0:
-        r = r + gp[GP_ABR] * math.exp(gp[GP_BETA] * (gp[GP_LHREF] - lh))
+        r = r + _abrasion(lh, gp)
     return r
+
+
+@njit(cache=True)
+def _abrasion(lh, gp):
+    """The three-body abrasion term ``a (h_ref / h_min)^beta`` at log h_min ``lh``
+    [m^3/s in table units]."""
+    return gp[GP_ABR] * math.exp(gp[GP_BETA] * (gp[GP_LHREF] - lh))
 
 
 @njit(cache=True)
@@ -830,6 +837,8 @@ def make_cfg(physics, radius, length, k_table, h_table_hv, dt=None, horizon_h=1e
         cfg[CFG_BETA] = ph.abrasion_size_exponent
         cfg[CFG_LHREF] = math.log(ABRASION_HREF)
     return cfg
+
+
 #: Columns of ``out``.
 O_C, O_HOURS, O_X, O_DT, O_FAIL, O_RUL, O_NEXT, O_RATE, O_FACTOR, O_ES, O_SCAR, O_LAYER = range(12)
 #: The mixed-lubrication (asperity) part of ``O_RATE`` (after the run-in, without the
@@ -1079,14 +1088,13 @@ def _step_one(m, lt, a0, a1, a2, a3, rax, idx, speed, load, U, S, anchors, unifo
     li = 0
     while li < nb and br[li] <= u_new:
         li += 1
-    out[m, O_RATE] = _q_at(a2, lr, u_new, w, hm, gp) * sc[li] * 3600.0
-    if gp[GP_DR] > 0.0 or gp[GP_ABR] > 0.0:
-        r_mix = _rate_at(a2, lr, u_new, w)
-        if gp[GP_DR] > 0.0:
-            r_mix = r_mix * _runin_factor(c_new, gp)
-        out[m, O_RATE_MIX] = r_mix * sc[li] * 3600.0
-    else:
-        out[m, O_RATE_MIX] = out[m, O_RATE]
+    # the rate at the new clearance (_q_at's arithmetic), its asperity part kept apart
+    r_mix = _rate_at(a2, lr, u_new, w)
+    if gp[GP_DR] > 0.0:
+        r_mix = r_mix * _runin_factor(c_new, gp)
+    r_all = r_mix + _abrasion(_log_hmin_at(a2, hm, u_new), gp) if gp[GP_ABR] > 0.0 else r_mix
+    out[m, O_RATE] = r_all * sc[li] * 3600.0
+    out[m, O_RATE_MIX] = r_mix * sc[li] * 3600.0
     age = h_new - math.floor(h_new / drain) * drain
     out[m, O_FACTOR] = (1.0 + ageing * age / drain) * (1.0 + xe)
     c0 = u_row[U_C0]
