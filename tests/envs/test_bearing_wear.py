@@ -94,11 +94,18 @@ def test_full_fidelity_seeding_is_bit_identical():
     assert _same(a, b)
 
 
-def test_ten_thousand_random_steps_are_finite_and_clearance_grows():
+@pytest.mark.parametrize(
+    ("env_id", "min_resets"),
+    # v2's abrasion wears every unit: a random policy's episodes last 154.5 steps at the
+    # median (experiments/results/v2/decision_problem.md), so 10,000 steps hold at least
+    # ten of them
+    [("bigend/BearingWear-v1", 1), ("bigend/BearingWear-v2", 10)],
+)
+def test_ten_thousand_random_steps_are_finite_and_clearance_grows(env_id, min_resets):
     """10,000 random steps (with resets at failure or the time limit): no NaN or inf in
     observations, rewards or numeric infos; the clearance never decreases within an
-    episode (wear only removes material)."""
-    env = gym.make("bigend/BearingWear-v1", **COARSE)
+    episode (wear only removes material). v1 and v2 (the run-in and abrasion)."""
+    env = gym.make(env_id, **COARSE)
     env.action_space.seed(0)
     obs, info = env.reset(seed=0)
     last_c = info["clearance_um"]
@@ -115,7 +122,7 @@ def test_ten_thousand_random_steps_are_finite_and_clearance_grows():
             obs, info = env.reset()
             last_c = info["clearance_um"]
             resets += 1
-    assert resets >= 1
+    assert resets >= min_resets
 
 
 def test_harsh_operation_fails_sooner_than_gentle():

@@ -164,28 +164,10 @@ def test_v2_checkers_pass_without_warnings(fidelity):
     env.close()
 
 
-def test_v2_random_steps_are_finite_seeded_and_match_the_vector_env():
-    """10,000 random steps of v2 (resets at failure or the time limit): no NaN or inf,
-    clearance never decreasing within an episode; the same seed gives the same episode bit
-    for bit; the vector env's sub-env 0 equals the single env up to its first end."""
-    env = gym.make(envs.ENV_ID_V2, **COARSE)
-    env.action_space.seed(0)
-    _, info = env.reset(seed=0)
-    last = info["clearance_um"]
-    resets = 0
-    for _ in range(10_000):
-        obs, r, term, trunc, info = env.step(env.action_space.sample())
-        assert np.all(np.isfinite(obs)) and math.isfinite(r)
-        for k, val in info.items():
-            if isinstance(val, float):
-                assert math.isfinite(val) or k == "rul_h", (k, val)
-        assert info["clearance_um"] >= last
-        last = info["clearance_um"]
-        if term or trunc:
-            _, info = env.reset()
-            last = info["clearance_um"]
-            resets += 1
-    assert resets >= 10
+def test_v2_is_seeded_and_its_vector_env_matches_the_single_env():
+    """The same seed gives the same v2 episode bit for bit; the vector env's sub-env 0
+    equals the single env up to its first end (v2's 10,000 random steps are in
+    ``tests/envs/test_bearing_wear.py``)."""
     acts = np.random.default_rng(3).uniform(-1, 1, (300, 2)).astype(np.float32)
     runs = []
     for _ in range(2):
